@@ -1,9 +1,9 @@
 //! The fused neighbour pass: density rate and acceleration of every particle.
 //!
-//! Gather formulation: each particle sums over its own neighbours and writes
-//! only its own outputs, so threads never share memory and the result does not
-//! depend on the number of threads. Notation: r = x_a - x_b, v_ab = v_a - v_b,
-//! grad_a W_ab = (W'(r)/r) r.
+//! Each pair is evaluated once, from the half stencil of one of its two
+//! particles, and written to both (the schedule in `stripes` keeps threads
+//! apart and the sums in a fixed order). Notation: r = x_a - x_b,
+//! v_ab = v_a - v_b, grad_a W_ab = (W'(r)/r) r.
 
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -13,6 +13,7 @@ use crate::eos::Tait;
 use crate::kernel::{Kernel, KernelKind};
 use crate::neighbors::CellGrid;
 use crate::particles::Kind;
+use crate::stripes::{Stripe, StripePlan};
 
 /// Rayon work items of at least this many particles: amortises scheduling.
 pub const MIN_CHUNK: usize = 256;
@@ -118,57 +119,60 @@ impl<const D: usize> ForceModel<D> {
         records.par_iter_mut().zip(scratch.par_iter()).with_min_len(MIN_CHUNK).for_each(|(r, v)| r.visc_vel = *v);
     }
 
-    /// Density rate d rho/dt [kg/m^3/s] and acceleration [m/s^2] of every particle.
-    pub fn rates(&self, grid: &CellGrid<D>, pos: &[SVector<f64, D>], kind: &[Kind], records: &[Neighbor<D>], acc: &mut [SVector<f64, D>], drho: &mut [f64]) {
-        // Choose the kernel once, outside the pair loop.
-        let kernel = self.kernel;
-        let laminar = self.viscosity > 0.0;
-        match (kernel.kind, laminar) {
-            (KernelKind::WendlandC2, false) => self.rates_with::<false>(grid, pos, kind, records, acc, drho, |r| kernel.wendland_dw_over_r(r)),
-            (KernelKind::WendlandC2, true) => self.rates_with::<true>(grid, pos, kind, records, acc, drho, |r| kernel.wendland_dw_over_r(r)),
-            (KernelKind::CubicSpline, false) => self.rates_with::<false>(grid, pos, kind, records, acc, drho, |r| kernel.cubic_dw_over_r(r)),
-            (KernelKind::CubicSpline, true) => self.rates_with::<true>(grid, pos, kind, records, acc, drho, |r| kernel.cubic_dw_over_r(r)),
-        }
-    }
-
+    /// Density rate d rho/dt [kg/m^3/s] and acceleration [m/s^2] of every
+    /// particle. Each neighbour pair is evaluated once and written to both
+    /// particles (the terms are symmetric or antisymmetric in a, b), in the
+    /// stripe schedule of `plan`, so the result does not depend on the number
+    /// of threads and momentum is conserved to round-off of the sums.
     #[allow(clippy::too_many_arguments)]
-    fn rates_with<const LAMINAR: bool>(
+    pub fn rates(
         &self,
         grid: &CellGrid<D>,
+        plan: &StripePlan,
         pos: &[SVector<f64, D>],
         kind: &[Kind],
         records: &[Neighbor<D>],
         acc: &mut [SVector<f64, D>],
         drho: &mut [f64],
-        dw_over_r: impl Fn(f64) -> f64 + Sync,
     ) {
-        acc.par_iter_mut().zip(drho.par_iter_mut()).enumerate().with_min_len(MIN_CHUNK).for_each(|(a, (acc_a, drho_a))| {
-            let (acc_value, drho_value) = if kind[a] == Kind::Fluid {
-                self.fluid_rates::<LAMINAR>(a, grid, pos, records, &dw_over_r)
-            } else {
-                (SVector::zeros(), self.wall_density_rate(a, grid, pos, records, &dw_over_r))
-            };
-            *acc_a = acc_value;
-            *drho_a = drho_value;
+        // Choose the kernel once, outside the pair loop.
+        let kernel = self.kernel;
+        let laminar = self.viscosity > 0.0;
+        acc.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|a| *a = SVector::zeros());
+        drho.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|d| *d = 0.0);
+        plan.run(acc, drho, |stripe, acc, drho, offset| {
+            let mut out = StripeOutput { acc, drho, offset };
+            match (kernel.kind, laminar) {
+                (KernelKind::WendlandC2, false) => self.stripe_rates::<false>(stripe, grid, pos, records, &mut out, |r| kernel.wendland_dw_over_r(r)),
+                (KernelKind::WendlandC2, true) => self.stripe_rates::<true>(stripe, grid, pos, records, &mut out, |r| kernel.wendland_dw_over_r(r)),
+                (KernelKind::CubicSpline, false) => self.stripe_rates::<false>(stripe, grid, pos, records, &mut out, |r| kernel.cubic_dw_over_r(r)),
+                (KernelKind::CubicSpline, true) => self.stripe_rates::<true>(stripe, grid, pos, records, &mut out, |r| kernel.cubic_dw_over_r(r)),
+            }
+        });
+        // Walls are moved by prescription, not by forces.
+        let gravity = self.gravity;
+        acc.par_iter_mut().zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|(a, k)| {
+            *a = if *k == Kind::Fluid { *a + gravity } else { SVector::zeros() };
         });
     }
 
+    /// The pairs of one stripe's particles with their half stencils.
     #[inline(always)]
-    fn fluid_rates<const LAMINAR: bool>(
+    fn stripe_rates<const LAMINAR: bool>(
         &self,
-        a: usize,
+        stripe: &Stripe,
         grid: &CellGrid<D>,
         pos: &[SVector<f64, D>],
         records: &[Neighbor<D>],
-        dw_over_r: &impl Fn(f64) -> f64,
-    ) -> (SVector<f64, D>, f64) {
+        out: &mut StripeOutput<'_, D>,
+        dw_over_r: impl Fn(f64) -> f64,
+    ) {
         let h = self.kernel.h;
         // eta^2 keeps the 1/r^2 terms finite. Monaghan's customary 0.01 h^2
         // weakens the viscous Laplacian on a lattice by 1.5% at h = 1.5 dx
         // (the nearest neighbour sits at r^2 = 0.44 h^2); 0.001 h^2 costs 0.2%.
         let eta2 = 0.001 * h * h;
         let c0 = self.eos.c0;
-        let me = records[a];
         let viscosity = 2.0 * self.alpha * c0 * h;
         let laminar = self.viscosity;
         let diffusion_coeff = if self.diffusion == DensityDiffusion::None { 0.0 } else { 2.0 * self.delta * h * c0 };
@@ -176,57 +180,58 @@ impl<const D: usize> ForceModel<D> {
         // (Fourtakas et al. 2019), exact to O(dp/B), under 1% in weakly compressible flow.
         let hydrostatic =
             if self.diffusion == DensityDiffusion::Fourtakas { -self.gravity * (self.eos.rho0 / (c0 * c0)) } else { SVector::zeros() };
+        let offset = out.offset;
 
-        let mut drho = 0.0;
-        let mut acc = SVector::<f64, D>::zeros();
-        grid.for_each_neighbor(a, pos, self.kernel.support, |b, shift| {
-            let nb = &records[b];
-            let r = me.pos - (nb.pos + shift);
-            let r2 = r.norm_squared();
-            let f = dw_over_r(r2.sqrt());
-            let vr = (me.vel - nb.vel).dot(&r);
-            let inv_r2_eta2 = 1.0 / (r2 + eta2);
-            // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab.
-            drho += nb.mass * vr * f;
-            // Symmetric pressure gradient, -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab, and
-            // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
-            // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
-            let pi = viscosity * vr.min(0.0) * inv_r2_eta2 / (me.rho + nb.rho);
-            // (p_a + p_b) summed before use, so a and b see bitwise the same pair term.
-            acc += r * (nb.mass * (pi - (me.p_over_rho2 + nb.p_over_rho2)) * f);
-            if LAMINAR {
-                // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
-                // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
-                let coeff = nb.mass * laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
-                acc += (me.visc_vel - nb.visc_vel) * coeff;
-            }
-            // delta-SPH (Molteni & Colagrossi 2009), fluid neighbours only:
-            // 2 delta h c0 psi (x_ba . grad_a W)/(r^2 + eta^2) V_b, with x_ba . grad_a W = -f r^2.
-            let psi = nb.rho - me.rho - hydrostatic.dot(&r);
-            drho -= diffusion_coeff * psi * f * r2 * inv_r2_eta2 * nb.fluid_volume;
-        });
-        (acc + self.gravity, drho)
+        for a in stripe.start..stripe.end {
+            let me = records[a];
+            let me_fluid = me.fluid_volume > 0.0;
+            let mut drho_a = 0.0;
+            let mut acc_a = SVector::<f64, D>::zeros();
+            grid.for_each_forward_neighbor(a, pos, self.kernel.support, |b, shift| {
+                let nb = &records[b];
+                let nb_fluid = nb.fluid_volume > 0.0;
+                if !(me_fluid || nb_fluid) {
+                    return; // walls do not interact with walls
+                }
+                let r = me.pos - (nb.pos + shift);
+                let r2 = r.norm_squared();
+                let f = dw_over_r(r2.sqrt());
+                let vr = (me.vel - nb.vel).dot(&r);
+                let inv_r2_eta2 = 1.0 / (r2 + eta2);
+                // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
+                drho_a += nb.mass * vr * f;
+                out.drho[b - offset] += me.mass * vr * f;
+                // Symmetric pressure gradient, -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab, and
+                // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
+                // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
+                // Antisymmetric: b gets the same pair term with m_a and the opposite sign.
+                let pi = viscosity * vr.min(0.0) * inv_r2_eta2 / (me.rho + nb.rho);
+                let mut pair = r * ((pi - (me.p_over_rho2 + nb.p_over_rho2)) * f);
+                if LAMINAR {
+                    // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
+                    // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
+                    let coeff = laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
+                    pair += (me.visc_vel - nb.visc_vel) * coeff;
+                }
+                acc_a += pair * nb.mass;
+                out.acc[b - offset] -= pair * me.mass;
+                // delta-SPH (Molteni & Colagrossi 2009), between fluid particles only:
+                // 2 delta h c0 psi_ab (x_ba . grad_a W)/(r^2 + eta^2) V_b, with x_ba . grad_a W = -f r^2
+                // and psi_ba = -psi_ab.
+                let psi = nb.rho - me.rho - hydrostatic.dot(&r);
+                let diffusion = if me_fluid && nb_fluid { diffusion_coeff * psi * f * r2 * inv_r2_eta2 } else { 0.0 };
+                drho_a -= diffusion * nb.fluid_volume;
+                out.drho[b - offset] += diffusion * me.fluid_volume;
+            });
+            out.acc[a - offset] += acc_a;
+            out.drho[a - offset] += drho_a;
+        }
     }
+}
 
-    /// Dynamic boundary particles (Crespo et al. 2007): the continuity
-    /// equation over fluid neighbours only.
-    #[inline(always)]
-    fn wall_density_rate(
-        &self,
-        a: usize,
-        grid: &CellGrid<D>,
-        pos: &[SVector<f64, D>],
-        records: &[Neighbor<D>],
-        dw_over_r: &impl Fn(f64) -> f64,
-    ) -> f64 {
-        let me = records[a];
-        let mut drho = 0.0;
-        grid.for_each_neighbor(a, pos, self.kernel.support, |b, shift| {
-            let nb = &records[b];
-            let r = me.pos - (nb.pos + shift);
-            // m_b for fluid neighbours, 0 for walls: fluid_volume rho = m (fluid) or 0.
-            drho += nb.fluid_volume * nb.rho * (me.vel - nb.vel).dot(&r) * dw_over_r(r.norm());
-        });
-        drho
-    }
+/// The part of the output arrays one stripe writes, from particle `offset` on.
+struct StripeOutput<'a, const D: usize> {
+    acc: &'a mut [SVector<f64, D>],
+    drho: &'a mut [f64],
+    offset: usize,
 }

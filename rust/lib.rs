@@ -15,6 +15,7 @@ pub mod neighbors;
 pub mod particles;
 pub mod shifting;
 pub mod simulation;
+pub mod stripes;
 pub mod summation;
 
 #[cfg(feature = "python")]

@@ -148,81 +148,117 @@ impl<const D: usize> CellGrid<D> {
         let mut out = RangeList::new();
         let home = self.coords(x);
         // Walk the 3^(D-1) rows over axes 1..D; axis 0 is contiguous in a row.
-        let rows = 3usize.pow(D as u32 - 1);
-        'rows: for row in 0..rows {
-            let mut cell = home;
-            let mut shift = SVector::<f64, D>::zeros();
-            let mut code = row;
-            for d in 1..D {
-                let offset = (code % 3) as isize - 1;
-                code /= 3;
-                let c = home[d] as isize + offset;
-                let n = self.dims[d] as isize;
-                cell[d] = if c < 0 {
-                    if !self.periodic[d] {
-                        continue 'rows;
-                    }
-                    shift[d] = -self.lengths[d];
-                    (c + n) as usize
-                } else if c >= n {
-                    if !self.periodic[d] {
-                        continue 'rows;
-                    }
-                    shift[d] = self.lengths[d];
-                    (c - n) as usize
-                } else {
-                    c as usize
-                };
-            }
-            let nx = self.dims[0];
-            let i = home[0];
-            if self.periodic[0] && i == 0 {
-                let mut s = shift;
-                s[0] = -self.lengths[0];
-                cell[0] = nx - 1;
-                self.push(&mut out, &cell, &cell, s);
-            }
-            let mut first = cell;
-            first[0] = i.saturating_sub(1);
-            let mut last = cell;
-            last[0] = (i + 1).min(nx - 1);
-            self.push(&mut out, &first, &last, shift);
-            if self.periodic[0] && i == nx - 1 {
-                let mut s = shift;
-                s[0] = self.lengths[0];
-                cell[0] = 0;
-                self.push(&mut out, &cell, &cell, s);
+        for code in 0..3usize.pow(D as u32 - 1) {
+            self.push_row(&mut out, &home, &row_offsets::<D>(code));
+        }
+        out
+    }
+
+    /// The half stencil of particle `a` at `x` for pair loops that evaluate
+    /// each pair once: the later particles of its own cell and of the next
+    /// cell along x, then every row "after" its own (the rows whose last
+    /// non-zero offset is +1). Every neighbour pair lies in exactly one of the
+    /// two particles' half stencils, and the rows reached belong to the
+    /// particle's plane (last axis) or the next one.
+    #[inline]
+    pub fn forward_ranges(&self, a: usize, x: &SVector<f64, D>) -> RangeList<D> {
+        let mut out = RangeList::new();
+        let home = self.coords(x);
+        let (nx, i) = (self.dims[0], home[0]);
+        let mut next = home;
+        next[0] = (i + 1).min(nx - 1);
+        let end = self.cell_start[self.linear(&next) + 1] as usize;
+        if end > a + 1 {
+            out.push(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
+        }
+        if self.periodic[0] && i == nx - 1 {
+            let mut first = home;
+            first[0] = 0;
+            let mut shift = SVector::zeros();
+            shift[0] = self.lengths[0];
+            self.push(&mut out, &first, &first, shift);
+        }
+        for code in 0..3usize.pow(D as u32 - 1) {
+            let offsets = row_offsets::<D>(code);
+            if offsets[1..].iter().rev().find(|&&o| o != 0) == Some(&1) {
+                self.push_row(&mut out, &home, &offsets);
             }
         }
         out
     }
 
+    /// The three cells around `home` along x in the row at `offsets` (axes
+    /// 1..D; offsets[0] is unused), wrapped or skipped at the domain's edges.
+    #[inline]
+    fn push_row(&self, out: &mut RangeList<D>, home: &[usize; D], offsets: &[isize; D]) {
+        let mut cell = *home;
+        let mut shift = SVector::<f64, D>::zeros();
+        for d in 1..D {
+            let c = home[d] as isize + offsets[d];
+            let n = self.dims[d] as isize;
+            cell[d] = if c < 0 {
+                if !self.periodic[d] {
+                    return;
+                }
+                shift[d] = -self.lengths[d];
+                (c + n) as usize
+            } else if c >= n {
+                if !self.periodic[d] {
+                    return;
+                }
+                shift[d] = self.lengths[d];
+                (c - n) as usize
+            } else {
+                c as usize
+            };
+        }
+        let nx = self.dims[0];
+        let i = home[0];
+        if self.periodic[0] && i == 0 {
+            let mut s = shift;
+            s[0] = -self.lengths[0];
+            cell[0] = nx - 1;
+            self.push(out, &cell, &cell, s);
+        }
+        let mut first = cell;
+        first[0] = i.saturating_sub(1);
+        let mut last = cell;
+        last[0] = (i + 1).min(nx - 1);
+        self.push(out, &first, &last, shift);
+        if self.periodic[0] && i == nx - 1 {
+            let mut s = shift;
+            s[0] = self.lengths[0];
+            cell[0] = 0;
+            self.push(out, &cell, &cell, s);
+        }
+    }
+
     /// Call `interact(b, shift)` for every neighbour b of particle `a`
     /// (|x_a - x_b - shift| < support; `a` itself included, at r = 0, so
-    /// callers write terms that vanish there). The candidates are filtered
-    /// first into a buffer without branches, so the interaction loop runs over
-    /// true neighbours only and mispredicts nothing.
+    /// callers write terms that vanish there).
     #[inline(always)]
-    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
-        let support2 = support * support;
-        let xa = pos[a];
-        let mut found = [0u32; NEIGHBOR_BUFFER];
-        for range in self.candidate_ranges(&xa).iter() {
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + NEIGHBOR_BUFFER).min(range.end);
-                let mut n = 0;
-                for b in start..end {
-                    let r2 = (xa - (pos[b] + range.shift)).norm_squared();
-                    found[n] = b as u32;
-                    n += (r2 < support2) as usize;
-                }
-                for &b in &found[..n] {
-                    interact(b as usize, &range.shift);
-                }
-                start = end;
-            }
-        }
+    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
+        filter_ranges(&self.candidate_ranges(&pos[a]), &pos[a], pos, support, interact);
+    }
+
+    /// Call `interact(b, shift)` for the neighbours b of particle `a` in its
+    /// half stencil (`forward_ranges`): over all particles, every neighbour
+    /// pair exactly once, and never a particle with itself.
+    #[inline(always)]
+    pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
+        filter_ranges(&self.forward_ranges(a, &pos[a]), &pos[a], pos, support, interact);
+    }
+
+    /// The particles of planes [first, last) of the last axis, a contiguous
+    /// range of the sorted order (x fastest, the last axis slowest).
+    pub fn plane_range(&self, first: usize, last: usize) -> std::ops::Range<usize> {
+        let per_plane = self.n_cells() / self.dims[D - 1];
+        self.cell_start[first * per_plane] as usize..self.cell_start[last * per_plane] as usize
+    }
+
+    /// Number of cell planes along the last axis, and whether it is periodic.
+    pub fn planes(&self) -> (usize, bool) {
+        (self.dims[D - 1], self.periodic[D - 1])
     }
 
     #[inline]
@@ -230,14 +266,57 @@ impl<const D: usize> CellGrid<D> {
         let start = self.cell_start[self.linear(first)] as usize;
         let end = self.cell_start[self.linear(last) + 1] as usize;
         if end > start {
-            out.items[out.len] = CandidateRange { start, end, shift };
-            out.len += 1;
+            out.push(CandidateRange { start, end, shift });
         }
     }
 }
 
 /// Candidates filtered per batch (a batch is at most one row of cells).
 const NEIGHBOR_BUFFER: usize = 256;
+
+/// The candidates of `ranges` within `support` of `xa`, filtered first into
+/// a buffer without branches, so the interaction loop runs over true
+/// neighbours only and mispredicts nothing.
+#[inline(always)]
+fn filter_ranges<const D: usize>(
+    ranges: &RangeList<D>,
+    xa: &SVector<f64, D>,
+    pos: &[SVector<f64, D>],
+    support: f64,
+    mut interact: impl FnMut(usize, &SVector<f64, D>),
+) {
+    let support2 = support * support;
+    let mut found = [0u32; NEIGHBOR_BUFFER];
+    for range in ranges.iter() {
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + NEIGHBOR_BUFFER).min(range.end);
+            let mut n = 0;
+            for b in start..end {
+                let r2 = (xa - (pos[b] + range.shift)).norm_squared();
+                found[n] = b as u32;
+                n += (r2 < support2) as usize;
+            }
+            for &b in &found[..n] {
+                interact(b as usize, &range.shift);
+            }
+            start = end;
+        }
+    }
+}
+
+/// The offsets (-1, 0, +1) along axes 1..D of row `code` of the 3^(D-1)
+/// rows around a cell (base 3, axis 1 fastest); offsets[0] is unused.
+#[inline]
+fn row_offsets<const D: usize>(code: usize) -> [isize; D] {
+    let mut offsets = [0isize; D];
+    let mut code = code;
+    for o in offsets.iter_mut().skip(1) {
+        *o = (code % 3) as isize - 1;
+        code /= 3;
+    }
+    offsets
+}
 
 /// At most 3^(D-1) rows, each split in up to 3 ranges by a periodic x axis.
 const MAX_RANGES: usize = 27;
@@ -252,6 +331,12 @@ pub struct RangeList<const D: usize> {
 impl<const D: usize> RangeList<D> {
     fn new() -> Self {
         RangeList { items: [CandidateRange { start: 0, end: 0, shift: SVector::zeros() }; MAX_RANGES], len: 0 }
+    }
+
+    #[inline]
+    fn push(&mut self, range: CandidateRange<D>) {
+        self.items[self.len] = range;
+        self.len += 1;
     }
 
     #[inline]
@@ -367,6 +452,56 @@ mod tests {
             (0..800).map(|_| SVector::<f64, 3>::new(rng.uniform() * l[0], rng.uniform() * l[1], rng.uniform() * l[2])).collect();
         let found = neighbor_pairs(&x, support, SVector::zeros(), l, [true, true, true]).unwrap();
         assert_eq!(found, brute_force(&x, support, Some(l)));
+    }
+
+    /// The pairs of the half stencils, in input indices, duplicates kept.
+    fn forward_pairs<const D: usize>(x: &[SVector<f64, D>], support: f64, hi: SVector<f64, D>, periodic: [bool; D]) -> Vec<(u32, u32)> {
+        let mut grid = CellGrid::new(SVector::zeros(), hi, support, periodic).unwrap();
+        let mut order = Vec::new();
+        grid.sort(x, &mut order);
+        let sorted: Vec<SVector<f64, D>> = order.iter().map(|&i| x[i as usize]).collect();
+        let mut pairs = Vec::new();
+        for a in 0..sorted.len() {
+            grid.for_each_forward_neighbor(a, &sorted, support, |b, _| {
+                let (i, j) = (order[a], order[b]);
+                pairs.push((i.min(j), i.max(j)));
+            });
+        }
+        pairs.sort_unstable();
+        pairs
+    }
+
+    #[test]
+    fn half_stencils_hold_every_pair_exactly_once() {
+        let mut rng = Lcg(5);
+        let x: Vec<Vector2<f64>> = (0..1500).map(|_| Vector2::new(rng.uniform() * 3.0, rng.uniform() * 2.0)).collect();
+        let hi = Vector2::new(3.0, 2.0);
+        assert_eq!(forward_pairs(&x, 0.25, hi, [false, false]), brute_force(&x, 0.25, None));
+        assert_eq!(forward_pairs(&x, 0.25, hi, [true, true]), brute_force(&x, 0.25, Some(hi)));
+        // Exactly three cells along the periodic axes: the rows before and after are distinct.
+        let l = SVector::<f64, 3>::new(0.9, 1.0, 0.93);
+        let y: Vec<SVector<f64, 3>> =
+            (0..600).map(|_| SVector::<f64, 3>::new(rng.uniform() * l[0], rng.uniform() * l[1], rng.uniform() * l[2])).collect();
+        assert_eq!(forward_pairs(&y, 0.3, l, [true, false, true]), brute_force_mixed(&y, 0.3, l, [true, false, true]));
+        assert_eq!(forward_pairs(&y, 0.3, l, [false, false, false]), brute_force(&y, 0.3, None));
+    }
+
+    fn brute_force_mixed<const D: usize>(x: &[SVector<f64, D>], support: f64, l: SVector<f64, D>, periodic: [bool; D]) -> Vec<(u32, u32)> {
+        let mut pairs = Vec::new();
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                let mut r = x[i] - x[j];
+                for d in 0..D {
+                    if periodic[d] {
+                        r[d] -= l[d] * (r[d] / l[d]).round();
+                    }
+                }
+                if r.norm_squared() < support * support {
+                    pairs.push((i as u32, j as u32));
+                }
+            }
+        }
+        pairs
     }
 
     #[test]

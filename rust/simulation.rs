@@ -15,6 +15,7 @@ use crate::kernel::Kernel;
 use crate::neighbors::CellGrid;
 use crate::particles::{Kind, Particles, ReorderScratch};
 use crate::shifting;
+use crate::stripes::StripePlan;
 use crate::summation::density_summation;
 
 /// Fluid and wall particles closer than this fraction of the spacing overlap.
@@ -40,6 +41,8 @@ pub struct Simulation<const D: usize> {
     model: ForceModel<D>,
     particles: Particles<D>,
     grid: CellGrid<D>,
+    /// The thread-independent schedule of the pair loop, rebuilt with the grid.
+    stripes: StripePlan,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -126,6 +129,7 @@ impl<const D: usize> Simulation<D> {
             model,
             particles: Particles { pos, vel, rho, mass, kind, id },
             grid,
+            stripes: StripePlan::default(),
             acc: vec![SVector::zeros(); n],
             drho: vec![0.0; n],
             vel_pred,
@@ -177,6 +181,7 @@ impl<const D: usize> Simulation<D> {
 
     fn sort_by_cell(&mut self) {
         self.grid.sort(&self.particles.pos, &mut self.order);
+        self.stripes.build(&self.grid);
         self.particles.reorder(&self.order, &mut [&mut self.vel_pred, &mut self.acc], &mut [&mut self.rho_pred, &mut self.drho], &mut self.scratch);
     }
 
@@ -235,7 +240,7 @@ impl<const D: usize> Simulation<D> {
         }
         self.model.neighbor_records(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records);
         self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &mut self.records, &mut self.wall_velocity_scratch);
-        self.model.rates(&self.grid, &p.pos, &p.kind, &self.records, &mut self.acc, &mut self.drho);
+        self.model.rates(&self.grid, &self.stripes, &p.pos, &p.kind, &self.records, &mut self.acc, &mut self.drho);
     }
 
     /// The step the adaptive rule allows now (or the fixed one) [s].
