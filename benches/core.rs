@@ -6,7 +6,9 @@
 //! Groups: the neighbour build (sort by cell and reorder), one force pass
 //! (density rate + acceleration; throughput in neighbour-pair interactions),
 //! and one full step (throughput in particles: particle-steps per second).
-//! `cargo bench --bench core -- <filter>` runs a subset, e.g. `-- 2d/100000`.
+//! `cargo bench --bench core -- <filter>` runs a subset, e.g. `-- 2d/100000`;
+//! setting `SPHFLOW_BENCH_CASE=2d/100000` as well skips setting up the other
+//! cases (all four take about a minute), which also keeps a profile clean.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nalgebra::SVector;
@@ -93,6 +95,9 @@ fn dam_break_particles<const D: usize>(dx: f64) -> Particles<D> {
 }
 
 fn bench_case<const D: usize>(c: &mut Criterion, label: &str, target: usize, settle: u64) {
+    if std::env::var("SPHFLOW_BENCH_CASE").is_ok_and(|case| case != format!("{label}/{target}")) {
+        return;
+    }
     let mut sim = dam_break::<D>(target, settle);
     let n = sim.len() as u64;
     let pairs = sim.interaction_count();

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::config::DensityDiffusion;
 use crate::eos::Tait;
 use crate::kernel::{Kernel, KernelKind};
-use crate::neighbors::CellGrid;
+use crate::neighbors::{CellGrid, NeighborBatch, NEIGHBOR_BUFFER};
 use crate::particles::Kind;
 use crate::stripes::{Stripe, StripePlan};
 
@@ -141,12 +141,12 @@ impl<const D: usize> ForceModel<D> {
         acc.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|a| *a = SVector::zeros());
         drho.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|d| *d = 0.0);
         plan.run(acc, drho, |stripe, acc, drho, offset| {
-            let mut out = StripeOutput { acc, drho, offset };
+            let out = StripeOutput { acc, drho, offset };
             match (kernel.kind, laminar) {
-                (KernelKind::WendlandC2, false) => self.stripe_rates::<false>(stripe, grid, pos, records, &mut out, |r| kernel.wendland_dw_over_r(r)),
-                (KernelKind::WendlandC2, true) => self.stripe_rates::<true>(stripe, grid, pos, records, &mut out, |r| kernel.wendland_dw_over_r(r)),
-                (KernelKind::CubicSpline, false) => self.stripe_rates::<false>(stripe, grid, pos, records, &mut out, |r| kernel.cubic_dw_over_r(r)),
-                (KernelKind::CubicSpline, true) => self.stripe_rates::<true>(stripe, grid, pos, records, &mut out, |r| kernel.cubic_dw_over_r(r)),
+                (KernelKind::WendlandC2, false) => self.stripe_rates::<false>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
+                (KernelKind::WendlandC2, true) => self.stripe_rates::<true>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
+                (KernelKind::CubicSpline, false) => self.stripe_rates::<false>(stripe, grid, pos, records, out, |r| kernel.cubic_dw_over_r(r)),
+                (KernelKind::CubicSpline, true) => self.stripe_rates::<true>(stripe, grid, pos, records, out, |r| kernel.cubic_dw_over_r(r)),
             }
         });
         // Walls are moved by prescription, not by forces.
@@ -164,7 +164,7 @@ impl<const D: usize> ForceModel<D> {
         grid: &CellGrid<D>,
         pos: &[SVector<f64, D>],
         records: &[Neighbor<D>],
-        out: &mut StripeOutput<'_, D>,
+        out: StripeOutput<'_, D>,
         dw_over_r: impl Fn(f64) -> f64,
     ) {
         let h = self.kernel.h;
@@ -180,51 +180,63 @@ impl<const D: usize> ForceModel<D> {
         // (Fourtakas et al. 2019), exact to O(dp/B), under 1% in weakly compressible flow.
         let hydrostatic =
             if self.diffusion == DensityDiffusion::Fourtakas { -self.gravity * (self.eos.rho0 / (c0 * c0)) } else { SVector::zeros() };
-        let offset = out.offset;
+        // Plain locals, so the pair loop keeps them in registers.
+        let StripeOutput { acc: acc_out, drho: drho_out, offset } = out;
+        let support = self.kernel.support;
 
+        // Per-batch pair quantities: dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
+        let (mut f_batch, mut inv_batch) = ([0.0; NEIGHBOR_BUFFER], [0.0; NEIGHBOR_BUFFER]);
+        let mut batch = NeighborBatch::default();
         for a in stripe.start..stripe.end {
             let me = records[a];
             let me_fluid = me.fluid_volume > 0.0;
             let mut drho_a = 0.0;
             let mut acc_a = SVector::<f64, D>::zeros();
-            grid.for_each_forward_neighbor(a, pos, self.kernel.support, |b, shift| {
-                let nb = &records[b];
-                let nb_fluid = nb.fluid_volume > 0.0;
-                if !(me_fluid || nb_fluid) {
-                    return; // walls do not interact with walls
+            grid.for_each_forward_batch(a, pos, support, &mut batch, |batch, shift| {
+                // The square roots and divisions first, independent of each other
+                // (and of the sums below), so they overlap in the pipeline.
+                for ((f, inv), &r2) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(batch.r2()) {
+                    *f = dw_over_r(r2.sqrt());
+                    *inv = 1.0 / (r2 + eta2);
                 }
-                let r = me.pos - (nb.pos + shift);
-                let r2 = r.norm_squared();
-                let f = dw_over_r(r2.sqrt());
-                let vr = (me.vel - nb.vel).dot(&r);
-                let inv_r2_eta2 = 1.0 / (r2 + eta2);
-                // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
-                drho_a += nb.mass * vr * f;
-                out.drho[b - offset] += me.mass * vr * f;
-                // Symmetric pressure gradient, -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab, and
-                // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
-                // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
-                // Antisymmetric: b gets the same pair term with m_a and the opposite sign.
-                let pi = viscosity * vr.min(0.0) * inv_r2_eta2 / (me.rho + nb.rho);
-                let mut pair = r * ((pi - (me.p_over_rho2 + nb.p_over_rho2)) * f);
-                if LAMINAR {
-                    // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
-                    // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
-                    let coeff = laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
-                    pair += (me.visc_vel - nb.visc_vel) * coeff;
+                for (k, (&b, &r2)) in batch.index().iter().zip(batch.r2()).enumerate() {
+                    let b = b as usize;
+                    let nb = &records[b];
+                    let nb_fluid = nb.fluid_volume > 0.0;
+                    if !(me_fluid || nb_fluid) {
+                        continue; // walls do not interact with walls
+                    }
+                    let (f, inv_r2_eta2) = (f_batch[k], inv_batch[k]);
+                    let r = me.pos - (nb.pos + shift);
+                    let vr = (me.vel - nb.vel).dot(&r);
+                    // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
+                    drho_a += nb.mass * vr * f;
+                    drho_out[b - offset] += me.mass * vr * f;
+                    // Symmetric pressure gradient, -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab, and
+                    // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
+                    // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
+                    // Antisymmetric: b gets the same pair term with m_a and the opposite sign.
+                    let pi = viscosity * vr.min(0.0) * inv_r2_eta2 / (me.rho + nb.rho);
+                    let mut pair = r * ((pi - (me.p_over_rho2 + nb.p_over_rho2)) * f);
+                    if LAMINAR {
+                        // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
+                        // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
+                        let coeff = laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
+                        pair += (me.visc_vel - nb.visc_vel) * coeff;
+                    }
+                    acc_a += pair * nb.mass;
+                    acc_out[b - offset] -= pair * me.mass;
+                    // delta-SPH (Molteni & Colagrossi 2009), between fluid particles only:
+                    // 2 delta h c0 psi_ab (x_ba . grad_a W)/(r^2 + eta^2) V_b, with x_ba . grad_a W = -f r^2
+                    // and psi_ba = -psi_ab.
+                    let psi = nb.rho - me.rho - hydrostatic.dot(&r);
+                    let diffusion = if me_fluid && nb_fluid { diffusion_coeff * psi * f * r2 * inv_r2_eta2 } else { 0.0 };
+                    drho_a -= diffusion * nb.fluid_volume;
+                    drho_out[b - offset] += diffusion * me.fluid_volume;
                 }
-                acc_a += pair * nb.mass;
-                out.acc[b - offset] -= pair * me.mass;
-                // delta-SPH (Molteni & Colagrossi 2009), between fluid particles only:
-                // 2 delta h c0 psi_ab (x_ba . grad_a W)/(r^2 + eta^2) V_b, with x_ba . grad_a W = -f r^2
-                // and psi_ba = -psi_ab.
-                let psi = nb.rho - me.rho - hydrostatic.dot(&r);
-                let diffusion = if me_fluid && nb_fluid { diffusion_coeff * psi * f * r2 * inv_r2_eta2 } else { 0.0 };
-                drho_a -= diffusion * nb.fluid_volume;
-                out.drho[b - offset] += diffusion * me.fluid_volume;
             });
-            out.acc[a - offset] += acc_a;
-            out.drho[a - offset] += drho_a;
+            acc_out[a - offset] += acc_a;
+            drho_out[a - offset] += drho_a;
         }
     }
 }

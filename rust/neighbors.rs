@@ -90,8 +90,11 @@ impl<const D: usize> CellGrid<D> {
     fn coords(&self, x: &SVector<f64, D>) -> [usize; D] {
         let mut c = [0usize; D];
         for d in 0..D {
-            let f = ((x[d] - self.lo[d]) / self.cell_size[d]).floor();
-            c[d] = (f.max(0.0) as usize).min(self.dims[d] - 1);
+            // The saturating cast truncates, which is floor for f >= 0 and
+            // maps f < 0 (and NaN) to 0, as the clamp wants; floor() would be
+            // a libm call on the generic x86-64 target.
+            let f = (x[d] - self.lo[d]) / self.cell_size[d];
+            c[d] = (f as usize).min(self.dims[d] - 1);
         }
         c
     }
@@ -146,12 +149,17 @@ impl<const D: usize> CellGrid<D> {
     #[inline]
     pub fn candidate_ranges(&self, x: &SVector<f64, D>) -> RangeList<D> {
         let mut out = RangeList::new();
+        self.visit_candidate_ranges(x, &mut |range| out.push(range));
+        out
+    }
+
+    #[inline(always)]
+    fn visit_candidate_ranges(&self, x: &SVector<f64, D>, visit: &mut impl FnMut(CandidateRange<D>)) {
         let home = self.coords(x);
         // Walk the 3^(D-1) rows over axes 1..D; axis 0 is contiguous in a row.
         for code in 0..3usize.pow(D as u32 - 1) {
-            self.push_row(&mut out, &home, &row_offsets::<D>(code));
+            self.push_row(visit, &home, &row_offsets::<D>(code));
         }
-        out
     }
 
     /// The half stencil of particle `a` at `x` for pair loops that evaluate
@@ -162,35 +170,40 @@ impl<const D: usize> CellGrid<D> {
     /// particle's plane (last axis) or the next one.
     #[inline]
     pub fn forward_ranges(&self, a: usize, x: &SVector<f64, D>) -> RangeList<D> {
-        let mut out = RangeList::new();
+        let mut list = RangeList::new();
+        self.visit_forward_ranges(a, x, &mut |range| list.push(range));
+        list
+    }
+
+    #[inline(always)]
+    fn visit_forward_ranges(&self, a: usize, x: &SVector<f64, D>, out: &mut impl FnMut(CandidateRange<D>)) {
         let home = self.coords(x);
         let (nx, i) = (self.dims[0], home[0]);
         let mut next = home;
         next[0] = (i + 1).min(nx - 1);
         let end = self.cell_start[self.linear(&next) + 1] as usize;
         if end > a + 1 {
-            out.push(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
+            out(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
         }
         if self.periodic[0] && i == nx - 1 {
             let mut first = home;
             first[0] = 0;
             let mut shift = SVector::zeros();
             shift[0] = self.lengths[0];
-            self.push(&mut out, &first, &first, shift);
+            self.push(out, &first, &first, shift);
         }
         for code in 0..3usize.pow(D as u32 - 1) {
             let offsets = row_offsets::<D>(code);
             if offsets[1..].iter().rev().find(|&&o| o != 0) == Some(&1) {
-                self.push_row(&mut out, &home, &offsets);
+                self.push_row(out, &home, &offsets);
             }
         }
-        out
     }
 
     /// The three cells around `home` along x in the row at `offsets` (axes
     /// 1..D; offsets[0] is unused), wrapped or skipped at the domain's edges.
-    #[inline]
-    fn push_row(&self, out: &mut RangeList<D>, home: &[usize; D], offsets: &[isize; D]) {
+    #[inline(always)]
+    fn push_row(&self, out: &mut impl FnMut(CandidateRange<D>), home: &[usize; D], offsets: &[isize; D]) {
         let mut cell = *home;
         let mut shift = SVector::<f64, D>::zeros();
         for d in 1..D {
@@ -237,16 +250,58 @@ impl<const D: usize> CellGrid<D> {
     /// (|x_a - x_b - shift| < support; `a` itself included, at r = 0, so
     /// callers write terms that vanish there).
     #[inline(always)]
-    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
-        filter_ranges(&self.candidate_ranges(&pos[a]), &pos[a], pos, support, interact);
+    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
+        let xa = pos[a];
+        // One call site of the filter: the interaction is inlined once.
+        for range in self.candidate_ranges(&xa).iter() {
+            filter_range(range, &xa, pos, support, &mut interact);
+        }
     }
 
     /// Call `interact(b, shift)` for the neighbours b of particle `a` in its
     /// half stencil (`forward_ranges`): over all particles, every neighbour
     /// pair exactly once, and never a particle with itself.
     #[inline(always)]
-    pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
-        filter_ranges(&self.forward_ranges(a, &pos[a]), &pos[a], pos, support, interact);
+    pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
+        let xa = pos[a];
+        for range in self.forward_ranges(a, &xa).iter() {
+            filter_range(range, &xa, pos, support, &mut interact);
+        }
+    }
+
+    /// The half-stencil neighbours of particle `a` (as
+    /// `for_each_forward_neighbor`) in batches: `visit(batch, shift)` gets
+    /// up to NEIGHBOR_BUFFER neighbours at a time with their squared
+    /// distances, so that the caller can evaluate the long-latency parts of
+    /// its pair terms (square roots, divisions) for the whole batch at once,
+    /// independently of each other, before the dependent sums.
+    #[inline(always)]
+    pub fn for_each_forward_batch(
+        &self,
+        a: usize,
+        pos: &[SVector<f64, D>],
+        support: f64,
+        batch: &mut NeighborBatch,
+        mut visit: impl FnMut(&NeighborBatch, &SVector<f64, D>),
+    ) {
+        let xa = pos[a];
+        let support2 = support * support;
+        for range in self.forward_ranges(a, &xa).iter() {
+            let mut start = range.start;
+            while start < range.end {
+                let end = (start + NEIGHBOR_BUFFER).min(range.end);
+                let mut n = 0;
+                for (b, x) in (start..end).zip(&pos[start..end]) {
+                    let r2 = (xa - (x + range.shift)).norm_squared();
+                    batch.index[n] = b as u32;
+                    batch.r2[n] = r2;
+                    n += (r2 < support2) as usize;
+                }
+                batch.len = n;
+                visit(batch, &range.shift);
+                start = end;
+            }
+        }
     }
 
     /// The particles of planes [first, last) of the last axis, a contiguous
@@ -261,47 +316,84 @@ impl<const D: usize> CellGrid<D> {
         (self.dims[D - 1], self.periodic[D - 1])
     }
 
-    #[inline]
-    fn push(&self, out: &mut RangeList<D>, first: &[usize; D], last: &[usize; D], shift: SVector<f64, D>) {
+    #[inline(always)]
+    fn push(&self, out: &mut impl FnMut(CandidateRange<D>), first: &[usize; D], last: &[usize; D], shift: SVector<f64, D>) {
         let start = self.cell_start[self.linear(first)] as usize;
         let end = self.cell_start[self.linear(last) + 1] as usize;
         if end > start {
-            out.push(CandidateRange { start, end, shift });
+            out(CandidateRange { start, end, shift });
         }
     }
 }
 
-/// Candidates filtered per batch (a batch is at most one row of cells).
-const NEIGHBOR_BUFFER: usize = 256;
+/// Candidates filtered per batch: a row of three cells holds about 27 in 2D
+/// and 81 in 3D (the buffer of `filter_range` is zeroed for every range, so
+/// it is kept small).
+pub const NEIGHBOR_BUFFER: usize = 64;
 
-/// The candidates of `ranges` within `support` of `xa`, filtered first into
+/// A batch of neighbours of one particle: indices and squared distances.
+/// Allocated once per worker and reused (filling it needs no zeroing).
+#[derive(Clone, Debug)]
+pub struct NeighborBatch {
+    index: [u32; NEIGHBOR_BUFFER],
+    r2: [f64; NEIGHBOR_BUFFER],
+    len: usize,
+}
+
+impl Default for NeighborBatch {
+    fn default() -> Self {
+        NeighborBatch { index: [0; NEIGHBOR_BUFFER], r2: [0.0; NEIGHBOR_BUFFER], len: 0 }
+    }
+}
+
+impl NeighborBatch {
+    /// Particle indices of the batch (sorted order).
+    #[inline(always)]
+    pub fn index(&self) -> &[u32] {
+        &self.index[..self.len]
+    }
+
+    /// Squared distances |x_a - x_b - shift|^2 [m^2], one per index.
+    #[inline(always)]
+    pub fn r2(&self) -> &[f64] {
+        &self.r2[..self.len]
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// The candidates of `range` within `support` of `xa`, filtered first into
 /// a buffer without branches, so the interaction loop runs over true
 /// neighbours only and mispredicts nothing.
 #[inline(always)]
-fn filter_ranges<const D: usize>(
-    ranges: &RangeList<D>,
+fn filter_range<const D: usize>(
+    range: &CandidateRange<D>,
     xa: &SVector<f64, D>,
     pos: &[SVector<f64, D>],
     support: f64,
-    mut interact: impl FnMut(usize, &SVector<f64, D>),
+    interact: &mut impl FnMut(usize, &SVector<f64, D>),
 ) {
     let support2 = support * support;
     let mut found = [0u32; NEIGHBOR_BUFFER];
-    for range in ranges.iter() {
-        let mut start = range.start;
-        while start < range.end {
-            let end = (start + NEIGHBOR_BUFFER).min(range.end);
-            let mut n = 0;
-            for b in start..end {
-                let r2 = (xa - (pos[b] + range.shift)).norm_squared();
-                found[n] = b as u32;
-                n += (r2 < support2) as usize;
-            }
-            for &b in &found[..n] {
-                interact(b as usize, &range.shift);
-            }
-            start = end;
+    let mut start = range.start;
+    while start < range.end {
+        let end = (start + NEIGHBOR_BUFFER).min(range.end);
+        let mut n = 0;
+        for (b, x) in (start..end).zip(&pos[start..end]) {
+            let r2 = (xa - (x + range.shift)).norm_squared();
+            found[n] = b as u32;
+            n += (r2 < support2) as usize;
         }
+        for &b in &found[..n] {
+            interact(b as usize, &range.shift);
+        }
+        start = end;
     }
 }
 

@@ -3,7 +3,7 @@
 //!
 //! The particles, sorted by cell with the last axis slowest, are cut into
 //! stripes of whole cell planes along the last axis. A particle's half
-//! stencil (`CellGrid::forward_ranges`) reaches its own plane and the next,
+//! stencil (`CellGrid::for_each_forward_neighbor`) reaches its own plane and the next,
 //! so a stripe writes only to itself and the first plane after it. Stripes
 //! of even index never write to each other, nor do those of odd index: the
 //! even ones run in parallel, then the odd ones (colouring as in e.g.
