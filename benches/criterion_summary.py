@@ -3,12 +3,16 @@ with a roofline estimate of the force pass.
 
     cargo bench --bench core && .venv/bin/python benches/criterion_summary.py
 
-Reads criterion's target/criterion/*/*/new/{benchmark,estimates}.json. The
-roofline: flops per pair interaction (counted from forces.rs: about 45, with
-a square root and two divisions counted as one each) times the measured pairs/s,
-against the cores' peak (2 cores x an assumed 2.9 GHz, since this VM reports
-no clock, x 16 double-precision flops per cycle with AVX2 FMA: about 93
-GFlop/s; 4 per cycle with the SSE2 baseline the wheel is built for: 23 GFlop/s).
+Reads criterion's target/criterion/*/*/new/{benchmark,estimates}.json. A
+"pair interaction" is an ordered neighbour pair (a, b), wall-wall excluded, as
+Simulation::interaction_count counts them; the pass evaluates each unordered
+pair once and writes both particles. The roofline: flops per interaction
+(counted from forces.rs: about 58 per evaluated pair with the square root and
+the two divisions counted as one each, so 29 per interaction; the candidate
+filter not counted) times the measured interactions/s, against the cores' peak
+(2 cores x an assumed 2.9 GHz, since this VM reports no clock, x 16
+double-precision flops per cycle with AVX2 FMA: about 93 GFlop/s; 4 per cycle
+with the SSE2 baseline the wheel is built for: 23 GFlop/s).
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 CRITERION = HERE.parent / "target" / "criterion"
-FLOPS_PER_PAIR = 45
+FLOPS_PER_PAIR = 29
 PEAK_AVX2_FMA = 2 * 2.9e9 * 16
 PEAK_SSE2 = 2 * 2.9e9 * 4
 
@@ -47,7 +51,7 @@ def main() -> int:
     out = {
         "machine": {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count()},
         "date": time.strftime("%Y-%m-%d"),
-        "roofline": {"flops_per_pair": FLOPS_PER_PAIR, "assumed_clock_hz": 2.9e9, "peak_avx2_fma_flops": PEAK_AVX2_FMA, "peak_sse2_flops": PEAK_SSE2},
+        "roofline": {"flops_per_interaction": FLOPS_PER_PAIR, "assumed_clock_hz": 2.9e9, "peak_avx2_fma_flops": PEAK_AVX2_FMA, "peak_sse2_flops": PEAK_SSE2},
         "benchmarks": rows,
     }
     (HERE / "results").mkdir(exist_ok=True)

@@ -1,4 +1,5 @@
-"""Results do not depend on the number of threads (gather formulation)."""
+"""Results do not depend on the number of threads (pairs evaluated once, in a
+fixed stripe schedule: rust/stripes.rs)."""
 
 import numpy as np
 
