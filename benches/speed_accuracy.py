@@ -39,6 +39,8 @@ DAM_BREAK_VARIANTS = {
     "sphflow CFL 0.15": {"cfl": 0.15},
     "sphflow CFL 0.35": {"cfl": 0.35},
 }
+# One colour per variant in both panels (the Taylor-Green vortex has fewer variants).
+COLOURS = {name: f"C{i}" for i, name in enumerate(DAM_BREAK_VARIANTS)}
 TGV_VARIANTS = {
     "sphflow default": {},
     "sphflow cubic spline": {"kernel": "cubic_spline"},
@@ -92,7 +94,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer resolutions (a few minutes)")
     parser.add_argument("--no-pysph", action="store_true", help="skip PySPH")
+    parser.add_argument("--chart-only", action="store_true", help="redraw the chart from the committed JSON")
     args = parser.parse_args()
+    if args.chart_only:
+        chart(json.loads((RESULTS / "speed_accuracy.json").read_text()))
+        return 0
     dam_dx = (0.05, 0.04, 0.025) if args.quick else (0.05, 0.04, 0.03, 0.02, 0.0125)
     tgv_n = (25, 50) if args.quick else (25, 50, 100)
     results: dict = {"dam_break": {}, "taylor_green": {}}
@@ -129,7 +135,11 @@ def main() -> int:
     results["threads"] = 2
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "speed_accuracy.json").write_text(json.dumps(results, indent=2) + "\n")
+    chart(results)
+    return 0
 
+
+def chart(results: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -139,12 +149,12 @@ def main() -> int:
     titles = {"dam_break": "Dam break: surge front vs Martin & Moyce (T + 0.175)", "taylor_green": "Taylor-Green Re = 100: decay rate"}
     for ax, (case, variants) in zip(axes, ((k, results[k]) for k in ("dam_break", "taylor_green"))):
         all_points = []
-        for i, (name, runs) in enumerate(variants.items()):
+        for name, runs in variants.items():
             pts = [(r["wall_s"], r["error"]) for r in runs if r["error"] is not None and r["wall_s"]]
             if not pts:
                 continue
             style = "s--" if name.startswith("PySPH") else "o-"
-            color = "C7" if name.startswith("PySPH") else f"C{i}"
+            color = "C7" if name.startswith("PySPH") else COLOURS.get(name, "C8")
             ax.loglog(*zip(*pts), style, color=color, ms=5, label=name)
             all_points += pts
         front = pareto(all_points)
@@ -157,7 +167,6 @@ def main() -> int:
     fig.tight_layout()
     fig.savefig(RESULTS / "speed_accuracy.png")
     plt.close(fig)
-    return 0
 
 
 if __name__ == "__main__":
