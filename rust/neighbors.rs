@@ -148,18 +148,13 @@ impl<const D: usize> CellGrid<D> {
     /// as a small list so the caller's loop keeps its sums in registers.
     #[inline]
     pub fn candidate_ranges(&self, x: &SVector<f64, D>) -> RangeList<D> {
-        let mut out = RangeList::new();
-        self.visit_candidate_ranges(x, &mut |range| out.push(range));
-        out
-    }
-
-    #[inline(always)]
-    fn visit_candidate_ranges(&self, x: &SVector<f64, D>, visit: &mut impl FnMut(CandidateRange<D>)) {
+        let mut list = RangeList::new();
         let home = self.coords(x);
         // Walk the 3^(D-1) rows over axes 1..D; axis 0 is contiguous in a row.
         for code in 0..3usize.pow(D as u32 - 1) {
-            self.push_row(visit, &home, &row_offsets::<D>(code));
+            self.push_row(&mut |range| list.push(range), &home, &row_offsets::<D>(code));
         }
+        list
     }
 
     /// The half stencil of particle `a` at `x` for pair loops that evaluate
@@ -251,10 +246,9 @@ impl<const D: usize> CellGrid<D> {
     /// callers write terms that vanish there).
     #[inline(always)]
     pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
-        let xa = pos[a];
-        // One call site of the filter: the interaction is inlined once.
-        for range in self.candidate_ranges(&xa).iter() {
-            filter_range(range, &xa, pos, support, &mut interact);
+        let mut batch = NeighborBatch::default();
+        for range in self.candidate_ranges(&pos[a]).iter() {
+            batch.filter(range, &pos[a], pos, support, |batch| batch.index().iter().for_each(|&b| interact(b as usize, &range.shift)));
         }
     }
 
@@ -263,10 +257,8 @@ impl<const D: usize> CellGrid<D> {
     /// pair exactly once, and never a particle with itself.
     #[inline(always)]
     pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
-        let xa = pos[a];
-        for range in self.forward_ranges(a, &xa).iter() {
-            filter_range(range, &xa, pos, support, &mut interact);
-        }
+        let mut batch = NeighborBatch::default();
+        self.for_each_forward_batch(a, pos, support, &mut batch, |batch, shift| batch.index().iter().for_each(|&b| interact(b as usize, shift)));
     }
 
     /// The half-stencil neighbours of particle `a` (as
@@ -284,23 +276,8 @@ impl<const D: usize> CellGrid<D> {
         batch: &mut NeighborBatch,
         mut visit: impl FnMut(&NeighborBatch, &SVector<f64, D>),
     ) {
-        let xa = pos[a];
-        let support2 = support * support;
-        for range in self.forward_ranges(a, &xa).iter() {
-            let mut start = range.start;
-            while start < range.end {
-                let end = (start + NEIGHBOR_BUFFER).min(range.end);
-                let mut n = 0;
-                for (b, x) in (start..end).zip(&pos[start..end]) {
-                    let r2 = (xa - (x + range.shift)).norm_squared();
-                    batch.index[n] = b as u32;
-                    batch.r2[n] = r2;
-                    n += (r2 < support2) as usize;
-                }
-                batch.len = n;
-                visit(batch, &range.shift);
-                start = end;
-            }
+        for range in self.forward_ranges(a, &pos[a]).iter() {
+            batch.filter(range, &pos[a], pos, support, |batch| visit(batch, &range.shift));
         }
     }
 
@@ -327,12 +304,12 @@ impl<const D: usize> CellGrid<D> {
 }
 
 /// Candidates filtered per batch: a row of three cells holds about 27 in 2D
-/// and 81 in 3D (the buffer of `filter_range` is zeroed for every range, so
-/// it is kept small).
+/// and 81 in 3D (callers that cannot keep a batch zero a fresh one per
+/// particle, so it is kept small).
 pub const NEIGHBOR_BUFFER: usize = 64;
 
 /// A batch of neighbours of one particle: indices and squared distances.
-/// Allocated once per worker and reused (filling it needs no zeroing).
+/// The hot loop keeps one per stripe and reuses it (filling needs no zeroing).
 #[derive(Clone, Debug)]
 pub struct NeighborBatch {
     index: [u32; NEIGHBOR_BUFFER],
@@ -363,37 +340,37 @@ impl NeighborBatch {
         self.len
     }
 
+    /// Hand `visit` the candidates of `range` within `support` of `xa`, a
+    /// buffer at a time, filtered first without branches, so that the
+    /// interaction loop runs over true neighbours only and mispredicts nothing.
+    #[inline(always)]
+    fn filter<const D: usize>(
+        &mut self,
+        range: &CandidateRange<D>,
+        xa: &SVector<f64, D>,
+        pos: &[SVector<f64, D>],
+        support: f64,
+        mut visit: impl FnMut(&NeighborBatch),
+    ) {
+        let support2 = support * support;
+        let mut start = range.start;
+        while start < range.end {
+            let end = (start + NEIGHBOR_BUFFER).min(range.end);
+            let mut n = 0;
+            for (b, x) in (start..end).zip(&pos[start..end]) {
+                let r2 = (xa - (x + range.shift)).norm_squared();
+                self.index[n] = b as u32;
+                self.r2[n] = r2;
+                n += (r2 < support2) as usize;
+            }
+            self.len = n;
+            visit(self);
+            start = end;
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.len == 0
-    }
-}
-
-/// The candidates of `range` within `support` of `xa`, filtered first into
-/// a buffer without branches, so the interaction loop runs over true
-/// neighbours only and mispredicts nothing.
-#[inline(always)]
-fn filter_range<const D: usize>(
-    range: &CandidateRange<D>,
-    xa: &SVector<f64, D>,
-    pos: &[SVector<f64, D>],
-    support: f64,
-    interact: &mut impl FnMut(usize, &SVector<f64, D>),
-) {
-    let support2 = support * support;
-    let mut found = [0u32; NEIGHBOR_BUFFER];
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + NEIGHBOR_BUFFER).min(range.end);
-        let mut n = 0;
-        for (b, x) in (start..end).zip(&pos[start..end]) {
-            let r2 = (xa - (x + range.shift)).norm_squared();
-            found[n] = b as u32;
-            n += (r2 < support2) as usize;
-        }
-        for &b in &found[..n] {
-            interact(b as usize, &range.shift);
-        }
-        start = end;
     }
 }
 
