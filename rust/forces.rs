@@ -210,8 +210,7 @@ impl<const D: usize> ForceModel<D> {
                     let r = me.pos - (nb.pos + shift);
                     let vr = (me.vel - nb.vel).dot(&r);
                     // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
-                    drho_a += nb.mass * vr * f;
-                    drho_out[b - offset] += me.mass * vr * f;
+                    let continuity = vr * f;
                     // Symmetric pressure gradient, -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab, and
                     // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
                     // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
@@ -231,8 +230,9 @@ impl<const D: usize> ForceModel<D> {
                     // and psi_ba = -psi_ab.
                     let psi = nb.rho - me.rho - hydrostatic.dot(&r);
                     let diffusion = if me_fluid && nb_fluid { diffusion_coeff * psi * f * r2 * inv_r2_eta2 } else { 0.0 };
-                    drho_a -= diffusion * nb.fluid_volume;
-                    drho_out[b - offset] += diffusion * me.fluid_volume;
+                    // One read-modify-write of b's density rate per pair.
+                    drho_a += nb.mass * continuity - diffusion * nb.fluid_volume;
+                    drho_out[b - offset] += me.mass * continuity + diffusion * me.fluid_volume;
                 }
             });
             acc_out[a - offset] += acc_a;
