@@ -5,7 +5,9 @@ particles (2D dam break), 1 vs 2 threads, and memory per particle.
 
 Each size runs in its own process: build the dam break (column 1 m x 2 m in
 a 4 m x 4 m tank) at the spacing that gives the size, take warm-up steps, then
-time steps with 1 and with 2 threads; memory is the growth of the process's
+time a run of steps three times with 1 and with 2 threads and keep the
+fastest of the three (the one least disturbed by other load on the machine);
+memory is the growth of the process's
 resident set from just before the simulation is created to after the timed
 steps, per particle. Writes benches/results/scaling.json and scaling.png.
 """
@@ -44,9 +46,11 @@ CHILD = textwrap.dedent("""
         before = rss_bytes()
         sim = scene.simulation(threads=threads)
         sim.step(warmup)
-        start = time.perf_counter()
-        sim.step(steps)
-        elapsed = time.perf_counter() - start
+        elapsed = float("inf")
+        for _ in range(3):
+            start = time.perf_counter()
+            sim.step(steps)
+            elapsed = min(elapsed, time.perf_counter() - start)
         after = rss_bytes()
         n = sim.n_particles
         out[f"threads_{threads}"] = {"seconds_per_step": elapsed / steps, "ns_per_particle_step": elapsed / steps / n * 1e9,
