@@ -141,7 +141,7 @@ impl<const D: usize> ForceModel<D> {
         acc.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|a| *a = SVector::zeros());
         drho.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|d| *d = 0.0);
         plan.run(acc, drho, |stripe, acc, drho, offset| {
-            let out = StripeOutput { acc, drho, offset };
+            let out = (acc, drho, offset);
             match (kernel.kind, laminar) {
                 (KernelKind::WendlandC2, false) => self.stripe_rates::<false>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
                 (KernelKind::WendlandC2, true) => self.stripe_rates::<true>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
@@ -156,7 +156,8 @@ impl<const D: usize> ForceModel<D> {
         });
     }
 
-    /// The pairs of one stripe's particles with their half stencils.
+    /// The pairs of one stripe's particles with their half stencils, added to
+    /// `out` = (acceleration, density rate, index of their first element).
     #[inline(always)]
     fn stripe_rates<const LAMINAR: bool>(
         &self,
@@ -164,7 +165,7 @@ impl<const D: usize> ForceModel<D> {
         grid: &CellGrid<D>,
         pos: &[SVector<f64, D>],
         records: &[Neighbor<D>],
-        out: StripeOutput<'_, D>,
+        out: (&mut [SVector<f64, D>], &mut [f64], usize),
         dw_over_r: impl Fn(f64) -> f64,
     ) {
         let h = self.kernel.h;
@@ -180,8 +181,7 @@ impl<const D: usize> ForceModel<D> {
         // (Fourtakas et al. 2019), exact to O(dp/B), under 1% in weakly compressible flow.
         let hydrostatic =
             if self.diffusion == DensityDiffusion::Fourtakas { -self.gravity * (self.eos.rho0 / (c0 * c0)) } else { SVector::zeros() };
-        // Plain locals, so the pair loop keeps them in registers.
-        let StripeOutput { acc: acc_out, drho: drho_out, offset } = out;
+        let (acc_out, drho_out, offset) = out;
         let support = self.kernel.support;
 
         // Per-batch pair quantities: dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
@@ -239,11 +239,4 @@ impl<const D: usize> ForceModel<D> {
             drho_out[a - offset] += drho_a;
         }
     }
-}
-
-/// The part of the output arrays one stripe writes, from particle `offset` on.
-struct StripeOutput<'a, const D: usize> {
-    acc: &'a mut [SVector<f64, D>],
-    drho: &'a mut [f64],
-    offset: usize,
 }

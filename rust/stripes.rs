@@ -6,8 +6,8 @@
 //! stencil (`CellGrid::for_each_forward_neighbor`) reaches its own plane and the next,
 //! so a stripe writes only to itself and the first plane after it. Stripes
 //! of even index never write to each other, nor do those of odd index: the
-//! even ones run in parallel, then the odd ones (colouring as in e.g.
-//! Ihmsen et al. 2011, Comput. Graph. Forum 30:2, Sec. 4). Each stripe runs
+//! even ones run in parallel, then the odd ones (a two-colouring of the
+//! domain, so that no atomics or per-thread copies are needed). Each stripe runs
 //! sequentially, so every particle receives its contributions in an order
 //! fixed by the geometry: the result is bitwise the same on any number of
 //! threads. With a periodic last axis the last stripe writes the first plane
