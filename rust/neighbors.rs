@@ -152,7 +152,7 @@ impl<const D: usize> CellGrid<D> {
         let home = self.coords(x);
         // Walk the 3^(D-1) rows over axes 1..D; axis 0 is contiguous in a row.
         for code in 0..3usize.pow(D as u32 - 1) {
-            self.push_row(&mut |range| list.push(range), &home, &row_offsets::<D>(code));
+            self.push_row(&mut list, &home, &row_offsets::<D>(code));
         }
         list
     }
@@ -166,39 +166,34 @@ impl<const D: usize> CellGrid<D> {
     #[inline]
     pub fn forward_ranges(&self, a: usize, x: &SVector<f64, D>) -> RangeList<D> {
         let mut list = RangeList::new();
-        self.visit_forward_ranges(a, x, &mut |range| list.push(range));
-        list
-    }
-
-    #[inline(always)]
-    fn visit_forward_ranges(&self, a: usize, x: &SVector<f64, D>, out: &mut impl FnMut(CandidateRange<D>)) {
         let home = self.coords(x);
         let (nx, i) = (self.dims[0], home[0]);
         let mut next = home;
         next[0] = (i + 1).min(nx - 1);
         let end = self.cell_start[self.linear(&next) + 1] as usize;
         if end > a + 1 {
-            out(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
+            list.push(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
         }
         if self.periodic[0] && i == nx - 1 {
             let mut first = home;
             first[0] = 0;
             let mut shift = SVector::zeros();
             shift[0] = self.lengths[0];
-            self.push(out, &first, &first, shift);
+            self.push(&mut list, &first, &first, shift);
         }
         for code in 0..3usize.pow(D as u32 - 1) {
             let offsets = row_offsets::<D>(code);
             if offsets[1..].iter().rev().find(|&&o| o != 0) == Some(&1) {
-                self.push_row(out, &home, &offsets);
+                self.push_row(&mut list, &home, &offsets);
             }
         }
+        list
     }
 
     /// The three cells around `home` along x in the row at `offsets` (axes
     /// 1..D; offsets[0] is unused), wrapped or skipped at the domain's edges.
     #[inline(always)]
-    fn push_row(&self, out: &mut impl FnMut(CandidateRange<D>), home: &[usize; D], offsets: &[isize; D]) {
+    fn push_row(&self, list: &mut RangeList<D>, home: &[usize; D], offsets: &[isize; D]) {
         let mut cell = *home;
         let mut shift = SVector::<f64, D>::zeros();
         for d in 1..D {
@@ -226,18 +221,18 @@ impl<const D: usize> CellGrid<D> {
             let mut s = shift;
             s[0] = -self.lengths[0];
             cell[0] = nx - 1;
-            self.push(out, &cell, &cell, s);
+            self.push(list, &cell, &cell, s);
         }
         let mut first = cell;
         first[0] = i.saturating_sub(1);
         let mut last = cell;
         last[0] = (i + 1).min(nx - 1);
-        self.push(out, &first, &last, shift);
+        self.push(list, &first, &last, shift);
         if self.periodic[0] && i == nx - 1 {
             let mut s = shift;
             s[0] = self.lengths[0];
             cell[0] = 0;
-            self.push(out, &cell, &cell, s);
+            self.push(list, &cell, &cell, s);
         }
     }
 
@@ -294,11 +289,11 @@ impl<const D: usize> CellGrid<D> {
     }
 
     #[inline(always)]
-    fn push(&self, out: &mut impl FnMut(CandidateRange<D>), first: &[usize; D], last: &[usize; D], shift: SVector<f64, D>) {
+    fn push(&self, list: &mut RangeList<D>, first: &[usize; D], last: &[usize; D], shift: SVector<f64, D>) {
         let start = self.cell_start[self.linear(first)] as usize;
         let end = self.cell_start[self.linear(last) + 1] as usize;
         if end > start {
-            out(CandidateRange { start, end, shift });
+            list.push(CandidateRange { start, end, shift });
         }
     }
 }
