@@ -410,10 +410,11 @@ impl<const D: usize> RangeList<D> {
 }
 
 /// Apply the permutation `order` to `values` using `scratch` (no allocation
-/// once the scratch has grown): values[k] <- values[order[k]].
-pub fn permute<T: Copy + Send + Sync>(values: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+/// once the scratch has grown): values[k] <- values[order[k]]. Sequential:
+/// callers run several at once.
+pub fn permute<T: Copy>(values: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
     scratch.clear();
-    scratch.par_extend(order.par_iter().map(|&i| values[i as usize]));
+    scratch.extend(order.iter().map(|&i| values[i as usize]));
     std::mem::swap(values, scratch);
 }
 

@@ -41,10 +41,12 @@ pub struct Particles<const D: usize> {
 }
 
 /// Reusable scratch buffers for reordering, so sorting allocates nothing
-/// once the run is going.
+/// once the run is going (two for vectors: the two halves of `reorder` run
+/// at the same time).
 #[derive(Default, Debug)]
 pub struct ReorderScratch<const D: usize> {
     vectors: Vec<SVector<f64, D>>,
+    more_vectors: Vec<SVector<f64, D>>,
     scalars: Vec<f64>,
     kinds: Vec<Kind>,
     ids: Vec<u32>,
@@ -60,6 +62,10 @@ impl<const D: usize> Particles<D> {
     }
 
     /// Reorder every array (and the caller's extra per-particle arrays) by `order`.
+    /// The arrays go in two halves of about equal bytes, run at the same
+    /// time, each array in one sequential pass: ten parallel passes cost more
+    /// in fork-joins than they saved at 10^4 particles, and a gather of one
+    /// array per core uses the memory bandwidth as well at 10^6.
     pub fn reorder(
         &mut self,
         order: &[u32],
@@ -67,18 +73,30 @@ impl<const D: usize> Particles<D> {
         extra_scalars: &mut [&mut Vec<f64>],
         scratch: &mut ReorderScratch<D>,
     ) {
-        permute(&mut self.pos, order, &mut scratch.vectors);
-        permute(&mut self.vel, order, &mut scratch.vectors);
-        for v in extra_vectors.iter_mut() {
-            permute(v, order, &mut scratch.vectors);
-        }
-        permute(&mut self.rho, order, &mut scratch.scalars);
-        permute(&mut self.mass, order, &mut scratch.scalars);
-        for s in extra_scalars.iter_mut() {
-            permute(s, order, &mut scratch.scalars);
-        }
-        permute(&mut self.kind, order, &mut scratch.kinds);
-        permute(&mut self.id, order, &mut scratch.ids);
+        let Particles { pos, vel, rho, mass, kind, id } = self;
+        let ReorderScratch { vectors, more_vectors, scalars, kinds, ids } = scratch;
+        let (first_extra, other_extras) = extra_vectors.split_at_mut(extra_vectors.len().min(1));
+        rayon::join(
+            || {
+                permute(pos, order, vectors);
+                permute(vel, order, vectors);
+                for v in first_extra.iter_mut() {
+                    permute(v, order, vectors);
+                }
+                permute(kind, order, kinds);
+            },
+            || {
+                for v in other_extras.iter_mut() {
+                    permute(v, order, more_vectors);
+                }
+                permute(rho, order, scalars);
+                permute(mass, order, scalars);
+                for s in extra_scalars.iter_mut() {
+                    permute(s, order, scalars);
+                }
+                permute(id, order, ids);
+            },
+        );
     }
 
     /// Rows in the original order: `by_id[k]` is the row of the particle with id k.
