@@ -1,8 +1,8 @@
 //! The fused neighbour pass: density rate and acceleration of every particle.
 //!
-//! Each pair is evaluated once, from the half stencil of one of its two
-//! particles, and written to both (the schedule in `stripes` keeps threads
-//! apart and the sums in a fixed order). Notation: r = x_a - x_b,
+//! Each pair is evaluated once, from the Verlet list (`pair_list`) of one of
+//! its two particles, and written to both (the schedule in `stripes` keeps
+//! threads apart and the sums in a fixed order). Notation: r = x_a - x_b,
 //! v_ab = v_a - v_b, grad_a W_ab = (W'(r)/r) r.
 
 use nalgebra::SVector;
@@ -11,9 +11,13 @@ use rayon::prelude::*;
 use crate::config::DensityDiffusion;
 use crate::eos::Tait;
 use crate::kernel::{Kernel, KernelKind};
-use crate::neighbors::{CellGrid, NeighborBatch, NEIGHBOR_BUFFER};
+use crate::neighbors::CellGrid;
+use crate::pair_list::PairList;
 use crate::particles::Kind;
 use crate::stripes::{Stripe, StripePlan};
+
+/// Pairs filtered and evaluated per batch (a 2D list holds about 15, a 3D one about 50).
+const PAIR_BATCH: usize = 64;
 
 /// Rayon work items of at least this many particles: amortises scheduling.
 pub const MIN_CHUNK: usize = 256;
@@ -105,9 +109,9 @@ impl<const D: usize> ForceModel<D> {
                 return;
             }
             let (mut sum_w, mut sum_wv) = (0.0, SVector::<f64, D>::zeros());
-            grid.for_each_neighbor(a, pos, self.kernel.support, |b, shift| {
+            grid.for_each_neighbor(a, pos, self.kernel.support, |b, r| {
                 if kind[b] == Kind::Fluid {
-                    let w = kernel.w((me.pos - (read[b].pos + shift)).norm());
+                    let w = kernel.w(r.norm());
                     sum_w += w;
                     sum_wv += read[b].vel * w;
                 }
@@ -123,13 +127,15 @@ impl<const D: usize> ForceModel<D> {
     /// particle. Each neighbour pair is evaluated once and written to both
     /// particles (the terms are symmetric or antisymmetric in a, b), in the
     /// stripe schedule of `plan`, so the result does not depend on the number
-    /// of threads and momentum is conserved to round-off of the sums.
+    /// of threads and momentum is conserved to round-off of the sums. `pairs`
+    /// holds the candidate pairs of `plan`'s stripes; `grid` gives the
+    /// periodic images.
     #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
         grid: &CellGrid<D>,
         plan: &StripePlan,
-        pos: &[SVector<f64, D>],
+        pairs: &PairList,
         kind: &[Kind],
         records: &[Neighbor<D>],
         acc: &mut [SVector<f64, D>],
@@ -140,13 +146,20 @@ impl<const D: usize> ForceModel<D> {
         let laminar = self.viscosity > 0.0;
         acc.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|a| *a = SVector::zeros());
         drho.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|d| *d = 0.0);
+        let periodic = grid.any_periodic();
         plan.run(acc, drho, |stripe, acc, drho, offset| {
             let out = (acc, drho, offset);
-            match (kernel.kind, laminar) {
-                (KernelKind::WendlandC2, false) => self.stripe_rates::<false>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
-                (KernelKind::WendlandC2, true) => self.stripe_rates::<true>(stripe, grid, pos, records, out, |r| kernel.wendland_dw_over_r(r)),
-                (KernelKind::CubicSpline, false) => self.stripe_rates::<false>(stripe, grid, pos, records, out, |r| kernel.cubic_dw_over_r(r)),
-                (KernelKind::CubicSpline, true) => self.stripe_rates::<true>(stripe, grid, pos, records, out, |r| kernel.cubic_dw_over_r(r)),
+            let wendland = |r| kernel.wendland_dw_over_r(r);
+            let cubic = |r| kernel.cubic_dw_over_r(r);
+            match (kernel.kind, laminar, periodic) {
+                (KernelKind::WendlandC2, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, out, wendland),
+                (KernelKind::WendlandC2, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, out, wendland),
+                (KernelKind::WendlandC2, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, out, wendland),
+                (KernelKind::WendlandC2, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, out, wendland),
+                (KernelKind::CubicSpline, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, out, cubic),
+                (KernelKind::CubicSpline, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, out, cubic),
+                (KernelKind::CubicSpline, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, out, cubic),
+                (KernelKind::CubicSpline, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, out, cubic),
             }
         });
         // Walls are moved by prescription, not by forces.
@@ -156,14 +169,15 @@ impl<const D: usize> ForceModel<D> {
         });
     }
 
-    /// The pairs of one stripe's particles with their half stencils, added to
-    /// `out` = (acceleration, density rate, index of their first element).
+    /// The pairs of one stripe's particles with their listed partners, added
+    /// to `out` = (acceleration, density rate, index of their first element).
+    /// PERIODIC takes separations to the nearest image.
     #[inline(always)]
-    fn stripe_rates<const LAMINAR: bool>(
+    fn stripe_rates<const LAMINAR: bool, const PERIODIC: bool>(
         &self,
         stripe: &Stripe,
         grid: &CellGrid<D>,
-        pos: &[SVector<f64, D>],
+        pairs: &PairList,
         records: &[Neighbor<D>],
         out: (&mut [SVector<f64, D>], &mut [f64], usize),
         dw_over_r: impl Fn(f64) -> f64,
@@ -184,30 +198,41 @@ impl<const D: usize> ForceModel<D> {
         let (acc_out, drho_out, offset) = out;
         let support = self.kernel.support;
 
-        // Per-batch pair quantities: dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
-        let (mut f_batch, mut inv_batch) = ([0.0; NEIGHBOR_BUFFER], [0.0; NEIGHBOR_BUFFER]);
-        let mut batch = NeighborBatch::default();
+        let support2 = support * support;
+        // Per-batch pair quantities: partner, r = x_a - x_b [m], r^2 [m^2],
+        // dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
+        let mut index = [0u32; PAIR_BATCH];
+        let mut r_batch = [SVector::<f64, D>::zeros(); PAIR_BATCH];
+        let (mut r2_batch, mut f_batch, mut inv_batch) = ([0.0; PAIR_BATCH], [0.0; PAIR_BATCH], [0.0; PAIR_BATCH]);
         for a in stripe.start..stripe.end {
             let me = records[a];
             let me_fluid = me.fluid_volume > 0.0;
             let mut drho_a = 0.0;
             let mut acc_a = SVector::<f64, D>::zeros();
-            grid.for_each_forward_batch(a, pos, support, &mut batch, |batch, shift| {
+            for partners in pairs.partners(stripe.index, a - stripe.start).chunks(PAIR_BATCH) {
+                // Keep the partners within the support, without branches, so
+                // that the pair loop mispredicts nothing.
+                let mut n = 0;
+                for &b in partners {
+                    let xb = &records[b as usize].pos;
+                    let r = if PERIODIC { grid.separation(&me.pos, xb) } else { me.pos - xb };
+                    let r2 = r.norm_squared();
+                    index[n] = b;
+                    r_batch[n] = r;
+                    r2_batch[n] = r2;
+                    n += (r2 < support2) as usize;
+                }
                 // The square roots and divisions first, independent of each other
                 // (and of the sums below), so they overlap in the pipeline.
-                for ((f, inv), &r2) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(batch.r2()) {
+                for ((f, inv), &r2) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(&r2_batch[..n]) {
                     *f = dw_over_r(r2.sqrt());
                     *inv = 1.0 / (r2 + eta2);
                 }
-                for (k, (&b, &r2)) in batch.index().iter().zip(batch.r2()).enumerate() {
-                    let b = b as usize;
+                for k in 0..n {
+                    let b = index[k] as usize;
                     let nb = &records[b];
                     let nb_fluid = nb.fluid_volume > 0.0;
-                    if !(me_fluid || nb_fluid) {
-                        continue; // walls do not interact with walls
-                    }
-                    let (f, inv_r2_eta2) = (f_batch[k], inv_batch[k]);
-                    let r = me.pos - (nb.pos + shift);
+                    let (r, r2, f, inv_r2_eta2) = (r_batch[k], r2_batch[k], f_batch[k], inv_batch[k]);
                     let vr = (me.vel - nb.vel).dot(&r);
                     // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
                     let continuity = vr * f;
@@ -234,7 +259,7 @@ impl<const D: usize> ForceModel<D> {
                     drho_a += nb.mass * continuity - diffusion * nb.fluid_volume;
                     drho_out[b - offset] += me.mass * continuity + diffusion * me.fluid_volume;
                 }
-            });
+            }
             acc_out[a - offset] += acc_a;
             drho_out[a - offset] += drho_a;
         }

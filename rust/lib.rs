@@ -12,6 +12,7 @@ pub mod forces;
 pub mod integrate;
 pub mod kernel;
 pub mod neighbors;
+pub mod pair_list;
 pub mod particles;
 pub mod shifting;
 pub mod simulation;

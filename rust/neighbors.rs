@@ -1,11 +1,17 @@
 //! Neighbour search: a dense cell-linked list rebuilt by counting sort.
 //!
-//! Cells are at least one kernel support wide, so every neighbour of a
+//! Cells are at least `reach` wide, so every point within reach of a
 //! particle lies in the 3^D cells around its own. Particles are sorted by cell
 //! (x fastest), and the caller reorders its arrays with the permutation; then
-//! the three cells of a row are one contiguous index range, which is what the
-//! force loop iterates over. A pair is a neighbour pair when r < support
-//! (strictly: the kernels vanish at r = support anyway).
+//! the three cells of a row are one contiguous index range. A pair is a
+//! neighbour pair when r < radius (strictly: the kernels vanish at the support).
+//!
+//! The grid may be queried after the particles moved: a query of radius
+//! `reach - 2 d` is exact as long as no particle moved more than d since the
+//! sort, because each particle is looked up in the cell it was sorted into
+//! (`home`) and separations are taken to the nearest periodic image (the
+//! minimum image convention; Allen & Tildesley, Computer Simulation of
+//! Liquids, 1987, Sec. 1.5.2), which stays right when a particle wraps.
 
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -16,13 +22,11 @@ use crate::error::SimError;
 /// many times over: a domain much larger than the particles' extent.
 const MAX_CELLS: usize = 1 << 26;
 
-/// A contiguous range of candidate neighbours, and the periodic image shift to
-/// add to their positions (zero without periodic axes).
+/// A contiguous range of candidate neighbours (sorted order).
 #[derive(Clone, Copy, Debug)]
-pub struct CandidateRange<const D: usize> {
+pub struct CandidateRange {
     pub start: usize,
     pub end: usize,
-    pub shift: SVector<f64, D>,
 }
 
 #[derive(Clone, Debug)]
@@ -30,22 +34,26 @@ pub struct CellGrid<const D: usize> {
     lo: SVector<f64, D>,
     /// Domain lengths, the periods of periodic axes [m].
     lengths: SVector<f64, D>,
+    /// Half the period on periodic axes, infinity on the others [m].
+    half_period: SVector<f64, D>,
     cell_size: SVector<f64, D>,
     dims: [usize; D],
     periodic: [bool; D],
     /// Particles of cell c (after reordering) are cell_start[c]..cell_start[c+1].
     cell_start: Vec<u32>,
     cell_of: Vec<u32>,
+    /// The cell each particle was sorted into (sorted order).
+    home: Vec<u32>,
     counts: Vec<u32>,
 }
 
 impl<const D: usize> CellGrid<D> {
-    /// A grid over the box [lo, hi) with cells at least `support` wide.
+    /// A grid over the box [lo, hi) with cells at least `reach` wide.
     /// Periodic axes get exactly the number of cells that tile the period.
     pub fn new(
         lo: SVector<f64, D>,
         hi: SVector<f64, D>,
-        support: f64,
+        reach: f64,
         periodic: [bool; D],
     ) -> Result<CellGrid<D>, SimError> {
         let lengths = hi - lo;
@@ -53,7 +61,7 @@ impl<const D: usize> CellGrid<D> {
         let mut cell_size = SVector::<f64, D>::zeros();
         let mut n_cells = 1usize;
         for d in 0..D {
-            let n = (lengths[d] / support).floor().max(1.0);
+            let n = (lengths[d] / reach).floor().max(1.0);
             if n > MAX_CELLS as f64 {
                 return Err(SimError::invalid("domain", "the domain is too large for the cell grid; shrink it around the particles"));
             }
@@ -61,7 +69,10 @@ impl<const D: usize> CellGrid<D> {
             if periodic[d] && dims[d] < 3 {
                 return Err(SimError::invalid(
                     "periodic",
-                    &format!("a periodic axis must be at least 3 kernel supports long (axis {d}: {} m, support {support} m)", lengths[d]),
+                    &format!(
+                        "a periodic axis must be at least 3 neighbour-search cells long (axis {d}: {} m, cells at least {reach} m: the kernel support and its skin)",
+                        lengths[d]
+                    ),
                 ));
             }
             cell_size[d] = lengths[d] / n;
@@ -70,14 +81,17 @@ impl<const D: usize> CellGrid<D> {
         if n_cells > MAX_CELLS {
             return Err(SimError::invalid("domain", "the domain is too large for the cell grid; shrink it around the particles"));
         }
+        let half_period = SVector::<f64, D>::from_fn(|d, _| if periodic[d] { 0.5 * lengths[d] } else { f64::INFINITY });
         Ok(CellGrid {
             lo,
             lengths,
+            half_period,
             cell_size,
             dims,
             periodic,
             cell_start: vec![0; n_cells + 1],
             cell_of: Vec::new(),
+            home: Vec::new(),
             counts: vec![0; n_cells],
         })
     }
@@ -108,12 +122,51 @@ impl<const D: usize> CellGrid<D> {
         idx
     }
 
+    /// The cell coordinates of particle `a`'s home cell.
+    #[inline]
+    fn home_coords(&self, a: usize) -> [usize; D] {
+        self.coords_of(self.home[a] as usize)
+    }
+
+    /// The coordinates of the cell of linear index `cell`.
+    #[inline]
+    fn coords_of(&self, cell: usize) -> [usize; D] {
+        let mut c = [0usize; D];
+        let mut idx = cell;
+        for (c, n) in c.iter_mut().zip(&self.dims) {
+            *c = idx % n;
+            idx /= n;
+        }
+        c
+    }
+
+    /// x_a - x_b to the nearest periodic image: exact for |r| below half a
+    /// period, which holds within reach (a periodic axis has 3 cells or more).
+    #[inline(always)]
+    pub fn separation(&self, xa: &SVector<f64, D>, xb: &SVector<f64, D>) -> SVector<f64, D> {
+        let mut r = xa - xb;
+        for d in 0..D {
+            if r[d] > self.half_period[d] {
+                r[d] -= self.lengths[d];
+            } else if r[d] < -self.half_period[d] {
+                r[d] += self.lengths[d];
+            }
+        }
+        r
+    }
+
+    /// Whether any axis is periodic (callers pick a loop without images otherwise).
+    pub fn any_periodic(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+
     /// Sort particles by cell (stable counting sort). Writes into `order` the
     /// permutation: the k-th particle of the sorted order is `order[k]`.
     /// After the caller reorders its arrays by `order`, the cell ranges hold.
     pub fn sort(&mut self, positions: &[SVector<f64, D>], order: &mut Vec<u32>) {
         let n = positions.len();
         self.cell_of.resize(n, 0);
+        self.home.resize(n, 0);
         let mut cell_of = std::mem::take(&mut self.cell_of);
         let grid = &*self;
         cell_of
@@ -137,19 +190,21 @@ impl<const D: usize> CellGrid<D> {
         for (i, &c) in cell_of.iter().enumerate() {
             let slot = &mut self.counts[c as usize];
             order[*slot as usize] = i as u32;
+            self.home[*slot as usize] = c;
             *slot += 1;
         }
         self.cell_of = cell_of;
     }
 
-    /// The contiguous ranges of candidate neighbours of a point at `x` (in the
-    /// sorted order), in a fixed order. Candidates include the particle itself
-    /// and points up to two cells away: the caller tests r < support. Returned
-    /// as a small list so the caller's loop keeps its sums in registers.
+    /// The contiguous ranges of candidate neighbours of particle `a` (in the
+    /// sorted order), in a fixed order: the 3^D cells around its home cell.
+    /// Candidates include the particle itself and points up to two cells
+    /// away: the caller tests the distance. Returned as a small list so the
+    /// caller's loop keeps its sums in registers.
     #[inline]
-    pub fn candidate_ranges(&self, x: &SVector<f64, D>) -> RangeList<D> {
+    pub fn candidate_ranges(&self, a: usize) -> RangeList {
         let mut list = RangeList::new();
-        let home = self.coords(x);
+        let home = self.home_coords(a);
         // Walk the 3^(D-1) rows over axes 1..D; axis 0 is contiguous in a row.
         for code in 0..3usize.pow(D as u32 - 1) {
             self.push_row(&mut list, &home, &row_offsets::<D>(code));
@@ -157,45 +212,61 @@ impl<const D: usize> CellGrid<D> {
         list
     }
 
-    /// The half stencil of particle `a` at `x` for pair loops that evaluate
-    /// each pair once: the later particles of its own cell and of the next
-    /// cell along x, then every row "after" its own (the rows whose last
-    /// non-zero offset is +1). Every neighbour pair lies in exactly one of the
-    /// two particles' half stencils, and the rows reached belong to the
+    /// The half stencil of particle `a` for pair loops that evaluate each
+    /// pair once: the later particles of its own cell and of the next cell
+    /// along x, then every row "after" its own (the rows whose last non-zero
+    /// offset is +1). Every neighbour pair lies in exactly one of the two
+    /// particles' half stencils, and the rows reached belong to the
     /// particle's plane (last axis) or the next one.
     #[inline]
-    pub fn forward_ranges(&self, a: usize, x: &SVector<f64, D>) -> RangeList<D> {
+    pub fn forward_ranges(&self, a: usize) -> RangeList {
+        let (own_end, rest) = self.forward_ranges_of_cell(self.home[a] as usize);
         let mut list = RangeList::new();
-        let home = self.coords(x);
+        if own_end > a + 1 {
+            list.push(CandidateRange { start: a + 1, end: own_end });
+        }
+        for range in rest.iter() {
+            list.push(*range);
+        }
+        list
+    }
+
+    /// What the half stencils of the particles of `cell` share: the end of
+    /// the next cell along x (particle a's own range is a + 1..own_end), and
+    /// the ranges of the other cells.
+    #[inline]
+    pub fn forward_ranges_of_cell(&self, cell: usize) -> (usize, RangeList) {
+        let home = self.coords_of(cell);
+        let mut rest = RangeList::new();
         let (nx, i) = (self.dims[0], home[0]);
         let mut next = home;
         next[0] = (i + 1).min(nx - 1);
-        let end = self.cell_start[self.linear(&next) + 1] as usize;
-        if end > a + 1 {
-            list.push(CandidateRange { start: a + 1, end, shift: SVector::zeros() });
-        }
+        let own_end = self.cell_start[self.linear(&next) + 1] as usize;
         if self.periodic[0] && i == nx - 1 {
             let mut first = home;
             first[0] = 0;
-            let mut shift = SVector::zeros();
-            shift[0] = self.lengths[0];
-            self.push(&mut list, &first, &first, shift);
+            self.push(&mut rest, &first, &first);
         }
         for code in 0..3usize.pow(D as u32 - 1) {
             let offsets = row_offsets::<D>(code);
             if offsets[1..].iter().rev().find(|&&o| o != 0) == Some(&1) {
-                self.push_row(&mut list, &home, &offsets);
+                self.push_row(&mut rest, &home, &offsets);
             }
         }
-        list
+        (own_end, rest)
+    }
+
+    /// The home cell of particle `a` (sorted order).
+    #[inline(always)]
+    pub fn home(&self, a: usize) -> usize {
+        self.home[a] as usize
     }
 
     /// The three cells around `home` along x in the row at `offsets` (axes
     /// 1..D; offsets[0] is unused), wrapped or skipped at the domain's edges.
     #[inline(always)]
-    fn push_row(&self, list: &mut RangeList<D>, home: &[usize; D], offsets: &[isize; D]) {
+    fn push_row(&self, list: &mut RangeList, home: &[usize; D], offsets: &[isize; D]) {
         let mut cell = *home;
-        let mut shift = SVector::<f64, D>::zeros();
         for d in 1..D {
             let c = home[d] as isize + offsets[d];
             let n = self.dims[d] as isize;
@@ -203,13 +274,11 @@ impl<const D: usize> CellGrid<D> {
                 if !self.periodic[d] {
                     return;
                 }
-                shift[d] = -self.lengths[d];
                 (c + n) as usize
             } else if c >= n {
                 if !self.periodic[d] {
                     return;
                 }
-                shift[d] = self.lengths[d];
                 (c - n) as usize
             } else {
                 c as usize
@@ -218,61 +287,47 @@ impl<const D: usize> CellGrid<D> {
         let nx = self.dims[0];
         let i = home[0];
         if self.periodic[0] && i == 0 {
-            let mut s = shift;
-            s[0] = -self.lengths[0];
             cell[0] = nx - 1;
-            self.push(list, &cell, &cell, s);
+            self.push(list, &cell, &cell);
         }
         let mut first = cell;
         first[0] = i.saturating_sub(1);
         let mut last = cell;
         last[0] = (i + 1).min(nx - 1);
-        self.push(list, &first, &last, shift);
+        self.push(list, &first, &last);
         if self.periodic[0] && i == nx - 1 {
-            let mut s = shift;
-            s[0] = self.lengths[0];
             cell[0] = 0;
-            self.push(list, &cell, &cell, s);
+            self.push(list, &cell, &cell);
         }
     }
 
-    /// Call `interact(b, shift)` for every neighbour b of particle `a`
-    /// (|x_a - x_b - shift| < support; `a` itself included, at r = 0, so
-    /// callers write terms that vanish there).
+    /// Call `interact(b, r)` for every neighbour b of particle `a`, with
+    /// r = x_a - x_b (nearest image) and |r| < radius; `a` itself is
+    /// included, at r = 0, so callers write terms that vanish there.
     #[inline(always)]
-    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
-        let mut batch = NeighborBatch::default();
-        for range in self.candidate_ranges(&pos[a]).iter() {
-            batch.filter(range, &pos[a], pos, support, |batch| batch.index().iter().for_each(|&b| interact(b as usize, &range.shift)));
-        }
+    pub fn for_each_neighbor(&self, a: usize, pos: &[SVector<f64, D>], radius: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
+        self.visit_ranges(self.candidate_ranges(a), a, pos, radius, interact);
     }
 
-    /// Call `interact(b, shift)` for the neighbours b of particle `a` in its
-    /// half stencil (`forward_ranges`): over all particles, every neighbour
-    /// pair exactly once, and never a particle with itself.
+    /// Call `interact(b, r)` for the neighbours b of particle `a` in its half
+    /// stencil (`forward_ranges`): over all particles, every neighbour pair
+    /// exactly once, and never a particle with itself.
     #[inline(always)]
-    pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], support: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
-        let mut batch = NeighborBatch::default();
-        self.for_each_forward_batch(a, pos, support, &mut batch, |batch, shift| batch.index().iter().for_each(|&b| interact(b as usize, shift)));
+    pub fn for_each_forward_neighbor(&self, a: usize, pos: &[SVector<f64, D>], radius: f64, interact: impl FnMut(usize, &SVector<f64, D>)) {
+        self.visit_ranges(self.forward_ranges(a), a, pos, radius, interact);
     }
 
-    /// The half-stencil neighbours of particle `a` (as
-    /// `for_each_forward_neighbor`) in batches: `visit(batch, shift)` gets
-    /// up to NEIGHBOR_BUFFER neighbours at a time with their squared
-    /// distances, so that the caller can evaluate the long-latency parts of
-    /// its pair terms (square roots, divisions) for the whole batch at once,
-    /// independently of each other, before the dependent sums.
     #[inline(always)]
-    pub fn for_each_forward_batch(
-        &self,
-        a: usize,
-        pos: &[SVector<f64, D>],
-        support: f64,
-        batch: &mut NeighborBatch,
-        mut visit: impl FnMut(&NeighborBatch, &SVector<f64, D>),
-    ) {
-        for range in self.forward_ranges(a, &pos[a]).iter() {
-            batch.filter(range, &pos[a], pos, support, |batch| visit(batch, &range.shift));
+    fn visit_ranges(&self, ranges: RangeList, a: usize, pos: &[SVector<f64, D>], radius: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
+        let radius2 = radius * radius;
+        let xa = pos[a];
+        for range in ranges.iter() {
+            for (b, x) in (range.start..range.end).zip(&pos[range.start..range.end]) {
+                let r = self.separation(&xa, x);
+                if r.norm_squared() < radius2 {
+                    interact(b, &r);
+                }
+            }
         }
     }
 
@@ -289,83 +344,12 @@ impl<const D: usize> CellGrid<D> {
     }
 
     #[inline(always)]
-    fn push(&self, list: &mut RangeList<D>, first: &[usize; D], last: &[usize; D], shift: SVector<f64, D>) {
+    fn push(&self, list: &mut RangeList, first: &[usize; D], last: &[usize; D]) {
         let start = self.cell_start[self.linear(first)] as usize;
         let end = self.cell_start[self.linear(last) + 1] as usize;
         if end > start {
-            list.push(CandidateRange { start, end, shift });
+            list.push(CandidateRange { start, end });
         }
-    }
-}
-
-/// Candidates filtered per batch: a row of three cells holds about 27 in 2D
-/// and 81 in 3D (callers that cannot keep a batch zero a fresh one per
-/// particle, so it is kept small).
-pub const NEIGHBOR_BUFFER: usize = 64;
-
-/// A batch of neighbours of one particle: indices and squared distances.
-/// The hot loop keeps one per stripe and reuses it (filling needs no zeroing).
-#[derive(Clone, Debug)]
-pub struct NeighborBatch {
-    index: [u32; NEIGHBOR_BUFFER],
-    r2: [f64; NEIGHBOR_BUFFER],
-    len: usize,
-}
-
-impl Default for NeighborBatch {
-    fn default() -> Self {
-        NeighborBatch { index: [0; NEIGHBOR_BUFFER], r2: [0.0; NEIGHBOR_BUFFER], len: 0 }
-    }
-}
-
-impl NeighborBatch {
-    /// Particle indices of the batch (sorted order).
-    #[inline(always)]
-    pub fn index(&self) -> &[u32] {
-        &self.index[..self.len]
-    }
-
-    /// Squared distances |x_a - x_b - shift|^2 [m^2], one per index.
-    #[inline(always)]
-    pub fn r2(&self) -> &[f64] {
-        &self.r2[..self.len]
-    }
-
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Hand `visit` the candidates of `range` within `support` of `xa`, a
-    /// buffer at a time, filtered first without branches, so that the
-    /// interaction loop runs over true neighbours only and mispredicts nothing.
-    #[inline(always)]
-    fn filter<const D: usize>(
-        &mut self,
-        range: &CandidateRange<D>,
-        xa: &SVector<f64, D>,
-        pos: &[SVector<f64, D>],
-        support: f64,
-        mut visit: impl FnMut(&NeighborBatch),
-    ) {
-        let support2 = support * support;
-        let mut start = range.start;
-        while start < range.end {
-            let end = (start + NEIGHBOR_BUFFER).min(range.end);
-            let mut n = 0;
-            for (b, x) in (start..end).zip(&pos[start..end]) {
-                let r2 = (xa - (x + range.shift)).norm_squared();
-                self.index[n] = b as u32;
-                self.r2[n] = r2;
-                n += (r2 < support2) as usize;
-            }
-            self.len = n;
-            visit(self);
-            start = end;
-        }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 }
 
@@ -387,35 +371,54 @@ const MAX_RANGES: usize = 27;
 
 /// A fixed-capacity list of candidate ranges (no allocation).
 #[derive(Clone, Copy, Debug)]
-pub struct RangeList<const D: usize> {
-    items: [CandidateRange<D>; MAX_RANGES],
+pub struct RangeList {
+    items: [CandidateRange; MAX_RANGES],
     len: usize,
 }
 
-impl<const D: usize> RangeList<D> {
+impl RangeList {
     fn new() -> Self {
-        RangeList { items: [CandidateRange { start: 0, end: 0, shift: SVector::zeros() }; MAX_RANGES], len: 0 }
+        RangeList { items: [CandidateRange { start: 0, end: 0 }; MAX_RANGES], len: 0 }
     }
 
     #[inline]
-    fn push(&mut self, range: CandidateRange<D>) {
+    fn push(&mut self, range: CandidateRange) {
         self.items[self.len] = range;
         self.len += 1;
     }
 
     #[inline]
-    pub fn iter(&self) -> impl Iterator<Item = &CandidateRange<D>> {
+    pub fn iter(&self) -> impl Iterator<Item = &CandidateRange> {
         self.items[..self.len].iter()
     }
 }
 
-/// Apply the permutation `order` to `values` using `scratch` (no allocation
-/// once the scratch has grown): values[k] <- values[order[k]]. Sequential:
-/// callers run several at once.
-pub fn permute<T: Copy>(values: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
-    scratch.clear();
-    scratch.extend(order.iter().map(|&i| values[i as usize]));
-    std::mem::swap(values, scratch);
+/// Apply the permutation `order` in place: values[k] <- values[order[k]].
+/// Follows each cycle of the permutation (k, order[k], order[order[k]], ...),
+/// so it needs no copy of the array, only a flag per element (`done`, one
+/// bit each, reused between calls). Between rebuilds particles move little,
+/// so the cycles are short and local. Sequential: callers run several at once.
+pub fn permute<T: Copy>(values: &mut [T], order: &[u32], done: &mut Vec<u64>) {
+    let n = values.len();
+    done.clear();
+    done.resize(n.div_ceil(64), 0);
+    for start in 0..n {
+        if done[start / 64] >> (start % 64) & 1 == 1 {
+            continue;
+        }
+        let first = values[start];
+        let mut k = start;
+        loop {
+            done[k / 64] |= 1 << (k % 64);
+            let next = order[k] as usize;
+            if next == start {
+                values[k] = first;
+                break;
+            }
+            values[k] = values[next];
+            k = next;
+        }
+    }
 }
 
 /// All pairs (i, j), i < j, with |x_i - x_j| < support, in the caller's
@@ -431,22 +434,16 @@ pub fn neighbor_pairs<const D: usize>(
     let mut order = Vec::new();
     grid.sort(positions, &mut order);
     let sorted: Vec<SVector<f64, D>> = order.iter().map(|&i| positions[i as usize]).collect();
-    let support2 = support * support;
     let mut pairs: Vec<(u32, u32)> = (0..sorted.len())
         .into_par_iter()
         .flat_map_iter(|a| {
             let mut found = Vec::new();
-            for range in grid.candidate_ranges(&sorted[a]).iter() {
-                for b in range.start..range.end {
-                    let r = sorted[a] - (sorted[b] + range.shift);
-                    if b != a && r.norm_squared() < support2 {
-                        let (i, j) = (order[a], order[b]);
-                        if i < j {
-                            found.push((i, j));
-                        }
-                    }
+            grid.for_each_neighbor(a, &sorted, support, |b, _| {
+                let (i, j) = (order[a], order[b]);
+                if i < j {
+                    found.push((i, j));
                 }
-            }
+            });
             found
         })
         .collect();
@@ -567,6 +564,66 @@ mod tests {
             }
         }
         pairs
+    }
+
+    /// After the sort, every particle moves by up to d (wrapping on periodic
+    /// axes): queries of radius reach - 2 d still find every pair, from the
+    /// cells the particles were sorted into, at the nearest image.
+    #[test]
+    fn queries_stay_exact_after_moves_within_the_skin() {
+        let mut rng = Lcg(3);
+        let (reach, d) = (0.3, 0.04);
+        let l = Vector2::new(3.0, 2.0);
+        let periodic = [true, false];
+        let x: Vec<Vector2<f64>> = (0..1500).map(|_| Vector2::new(rng.uniform() * l[0], 0.1 + rng.uniform() * 1.8)).collect();
+        let mut grid = CellGrid::new(Vector2::zeros(), l, reach, periodic).unwrap();
+        let mut order = Vec::new();
+        grid.sort(&x, &mut order);
+        let moved: Vec<Vector2<f64>> = order
+            .iter()
+            .map(|&i| {
+                let angle = rng.uniform() * std::f64::consts::TAU;
+                let mut y = x[i as usize] + Vector2::new(angle.cos(), angle.sin()) * (d * rng.uniform());
+                y[0] = y[0].rem_euclid(l[0]);
+                y
+            })
+            .collect();
+        let radius = reach - 2.0 * d;
+        let (mut full, mut half) = (Vec::new(), Vec::new());
+        for a in 0..moved.len() {
+            grid.for_each_neighbor(a, &moved, radius, |b, r| {
+                assert!((r - grid.separation(&moved[a], &moved[b])).norm() == 0.0);
+                if a < b {
+                    full.push((a as u32, b as u32));
+                }
+            });
+            grid.for_each_forward_neighbor(a, &moved, radius, |b, _| half.push((a.min(b) as u32, a.max(b) as u32)));
+        }
+        full.sort_unstable();
+        half.sort_unstable();
+        let expected = brute_force_mixed(&moved, radius, l, periodic);
+        assert!(expected.iter().any(|&(i, j)| (moved[i as usize][0] - moved[j as usize][0]).abs() > 1.0), "pairs across the period");
+        assert_eq!(full, expected);
+        assert_eq!(half, expected, "the half stencils hold every pair once");
+    }
+
+    #[test]
+    fn permuting_in_place_matches_a_gather() {
+        let mut rng = Lcg(17);
+        for n in [0usize, 1, 2, 63, 64, 65, 1000] {
+            // A random permutation (Fisher-Yates), with some fixed points.
+            let mut order: Vec<u32> = (0..n as u32).collect();
+            for i in (1..n).rev() {
+                if rng.uniform() < 0.8 {
+                    order.swap(i, (rng.uniform() * (i + 1) as f64) as usize);
+                }
+            }
+            let values: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+            let expected: Vec<f64> = order.iter().map(|&i| values[i as usize]).collect();
+            let (mut permuted, mut done) = (values.clone(), Vec::new());
+            permute(&mut permuted, &order, &mut done);
+            assert_eq!(permuted, expected, "n = {n}");
+        }
     }
 
     #[test]

@@ -40,16 +40,12 @@ pub struct Particles<const D: usize> {
     pub id: Vec<u32>,
 }
 
-/// Reusable scratch buffers for reordering, so sorting allocates nothing
-/// once the run is going (two for vectors: the two halves of `reorder` run
-/// at the same time).
+/// The visited flags of the in-place permutations, one bit per particle for
+/// each of the two halves of `reorder`, which run at the same time.
 #[derive(Default, Debug)]
-pub struct ReorderScratch<const D: usize> {
-    vectors: Vec<SVector<f64, D>>,
-    more_vectors: Vec<SVector<f64, D>>,
-    scalars: Vec<f64>,
-    kinds: Vec<Kind>,
-    ids: Vec<u32>,
+pub struct ReorderScratch {
+    first_half: Vec<u64>,
+    second_half: Vec<u64>,
 }
 
 impl<const D: usize> Particles<D> {
@@ -61,40 +57,40 @@ impl<const D: usize> Particles<D> {
         self.pos.is_empty()
     }
 
-    /// Reorder every array (and the caller's extra per-particle arrays) by `order`.
-    /// The arrays go in two halves of about equal bytes, run at the same
-    /// time, each array in one sequential pass: ten parallel passes cost more
-    /// in fork-joins than they saved at 10^4 particles, and a gather of one
-    /// array per core uses the memory bandwidth as well at 10^6.
+    /// Reorder every array (and the caller's extra per-particle arrays) by `order`,
+    /// in place (no second copy of the state to hold in memory). The arrays go
+    /// in two halves of about equal bytes, run at the same time, each array
+    /// in one sequential pass: ten parallel passes cost more in fork-joins
+    /// than they saved at 10^4 particles.
     pub fn reorder(
         &mut self,
         order: &[u32],
         extra_vectors: &mut [&mut Vec<SVector<f64, D>>],
         extra_scalars: &mut [&mut Vec<f64>],
-        scratch: &mut ReorderScratch<D>,
+        scratch: &mut ReorderScratch,
     ) {
         let Particles { pos, vel, rho, mass, kind, id } = self;
-        let ReorderScratch { vectors, more_vectors, scalars, kinds, ids } = scratch;
+        let ReorderScratch { first_half, second_half } = scratch;
         let (first_extra, other_extras) = extra_vectors.split_at_mut(extra_vectors.len().min(1));
         rayon::join(
             || {
-                permute(pos, order, vectors);
-                permute(vel, order, vectors);
+                permute(pos, order, first_half);
+                permute(vel, order, first_half);
                 for v in first_extra.iter_mut() {
-                    permute(v, order, vectors);
+                    permute(v, order, first_half);
                 }
-                permute(kind, order, kinds);
+                permute(kind, order, first_half);
             },
             || {
                 for v in other_extras.iter_mut() {
-                    permute(v, order, more_vectors);
+                    permute(v, order, second_half);
                 }
-                permute(rho, order, scalars);
-                permute(mass, order, scalars);
+                permute(rho, order, second_half);
+                permute(mass, order, second_half);
                 for s in extra_scalars.iter_mut() {
-                    permute(s, order, scalars);
+                    permute(s, order, second_half);
                 }
-                permute(id, order, ids);
+                permute(id, order, second_half);
             },
         );
     }

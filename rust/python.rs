@@ -344,11 +344,12 @@ impl PySimulation {
         self.inner.next_dt()
     }
 
-    /// Run statistics: n_steps, time, dt_min, dt_max, max_density_deviation, wall_s.
+    /// Run statistics: n_steps, n_neighbor_builds, time, dt_min, dt_max, max_density_deviation, wall_s.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.stats();
         let d = PyDict::new(py);
         d.set_item("n_steps", s.n_steps)?;
+        d.set_item("n_neighbor_builds", s.n_neighbor_builds)?;
         d.set_item("time", s.time)?;
         d.set_item("dt_min", s.dt_min)?;
         d.set_item("dt_max", s.dt_max)?;

@@ -39,15 +39,13 @@ pub fn shifts<const D: usize>(
         if kind[a] != Kind::Fluid {
             return;
         }
-        let xa = pos[a];
         let mut gradient = SVector::<f64, D>::zeros();
-        grid.for_each_neighbor(a, pos, kernel.support, |b, image| {
+        grid.for_each_neighbor(a, pos, kernel.support, |b, r| {
             let nb = &records[b];
-            let r = xa - (nb.pos + image);
             let dist = r.norm();
             let ratio = kernel.w(dist) / w_dx;
             let ratio2 = ratio * ratio;
-            gradient += r * ((1.0 + ANTI_CLUMPING * ratio2 * ratio2) * nb.mass / nb.rho * kernel.dw_over_r(dist));
+            gradient += *r * ((1.0 + ANTI_CLUMPING * ratio2 * ratio2) * nb.mass / nb.rho * kernel.dw_over_r(dist));
         });
         *out = -gradient * diffusivity;
     });

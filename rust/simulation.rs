@@ -13,6 +13,7 @@ use crate::forces::{ForceModel, Neighbor};
 use crate::integrate;
 use crate::kernel::Kernel;
 use crate::neighbors::CellGrid;
+use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
 use crate::shifting;
 use crate::stripes::StripePlan;
@@ -21,10 +22,20 @@ use crate::summation::density_summation;
 /// Fluid and wall particles closer than this fraction of the spacing overlap.
 const OVERLAP_FRACTION: f64 = 0.5;
 
+/// The Verlet skin as a fraction of the kernel support: the pair list holds
+/// the pairs within (1 + SKIN) support and is rebuilt once particles may
+/// have moved half the skin. A thicker skin rebuilds less often but
+/// carries more pairs that are out of range. 0.2 was the fastest of
+/// 0.05-0.5 in the dam break at 3 400 and 6 800 particles (within the 10%
+/// noise of 0.15-0.3), rebuilding every 10-15 steps.
+const SKIN: f64 = 0.2;
+
 /// Run statistics since the start.
 #[derive(Clone, Copy, Debug)]
 pub struct RunStats {
     pub n_steps: u64,
+    /// Neighbour-list builds (sort, reorder, pair list), the initial one included.
+    pub n_neighbor_builds: u64,
     /// Simulated time [s].
     pub time: f64,
     /// Smallest and largest step taken [s] (NaN before the first step).
@@ -43,6 +54,14 @@ pub struct Simulation<const D: usize> {
     grid: CellGrid<D>,
     /// The thread-independent schedule of the pair loop, rebuilt with the grid.
     stripes: StripePlan,
+    /// Candidate pairs of the force pass, rebuilt with the grid.
+    pairs: PairList,
+    /// Cell width and list radius: the kernel support plus the skin [m].
+    reach: f64,
+    /// An upper bound of how far any particle has moved since the last sort [m].
+    moved: f64,
+    /// Largest wall speed (walls move at constant velocity) [m/s].
+    wall_speed: f64,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -54,7 +73,7 @@ pub struct Simulation<const D: usize> {
     wall_velocity_scratch: Vec<SVector<f64, D>>,
     shift: Vec<SVector<f64, D>>,
     order: Vec<u32>,
-    scratch: ReorderScratch<D>,
+    scratch: ReorderScratch,
     pool: Option<rayon::ThreadPool>,
     last: StepStats,
     stats: RunStats,
@@ -112,7 +131,12 @@ impl<const D: usize> Simulation<D> {
             delta: config.delta,
             gravity: config.gravity,
         };
-        let grid = CellGrid::new(config.domain_lo, config.domain_hi, kernel.support, config.periodic)?;
+        // The skin shrinks where a short periodic axis has no room for
+        // three cells that wide (down to none: then every step rebuilds).
+        let shortest_period = (0..D).filter(|&d| config.periodic[d]).map(|d| (config.domain_hi[d] - config.domain_lo[d]) / 3.0).fold(f64::INFINITY, f64::min);
+        let reach = ((1.0 + SKIN) * kernel.support).min(shortest_period).max(kernel.support);
+        let grid = CellGrid::new(config.domain_lo, config.domain_hi, reach, config.periodic)?;
+        let wall_speed = vel.iter().zip(&kind).filter(|(_, k)| **k == Kind::Wall).map(|(v, _)| v.norm()).fold(0.0, f64::max);
         let pool = match config.threads {
             None => None,
             Some(t) => Some(
@@ -130,6 +154,10 @@ impl<const D: usize> Simulation<D> {
             particles: Particles { pos, vel, rho, mass, kind, id },
             grid,
             stripes: StripePlan::default(),
+            pairs: PairList::default(),
+            reach,
+            moved: 0.0,
+            wall_speed,
             acc: vec![SVector::zeros(); n],
             drho: vec![0.0; n],
             vel_pred,
@@ -141,7 +169,7 @@ impl<const D: usize> Simulation<D> {
             scratch: ReorderScratch::default(),
             pool,
             last: StepStats::default(),
-            stats: RunStats { n_steps: 0, time: 0.0, dt_min: f64::NAN, dt_max: f64::NAN, max_density_deviation: 0.0, wall_seconds: 0.0 },
+            stats: RunStats { n_steps: 0, n_neighbor_builds: 0, time: 0.0, dt_min: f64::NAN, dt_max: f64::NAN, max_density_deviation: 0.0, wall_seconds: 0.0 },
         };
         sim.in_pool(|s| {
             s.sort_by_cell();
@@ -179,10 +207,22 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Sort by cell, reorder every per-particle array, and rebuild the
+    /// stripes and the pair list.
     fn sort_by_cell(&mut self) {
         self.grid.sort(&self.particles.pos, &mut self.order);
         self.stripes.build(&self.grid);
         self.particles.reorder(&self.order, &mut [&mut self.vel_pred, &mut self.acc], &mut [&mut self.rho_pred, &mut self.drho], &mut self.scratch);
+        let p = &self.particles;
+        self.pairs.build(&self.grid, &self.stripes, &p.pos, &p.kind, self.reach);
+        self.moved = 0.0;
+        self.stats.n_neighbor_builds += 1;
+    }
+
+    /// Whether two particles may have closed the skin since the last sort,
+    /// so that a pair within the support could be missing from the list.
+    fn skin_used_up(&self) -> bool {
+        2.0 * self.moved >= self.reach - self.model.kernel.support
     }
 
     /// Reject a fluid particle that sits on a wall particle (a scene whose
@@ -193,18 +233,13 @@ impl<const D: usize> Simulation<D> {
         let coincident2 = (1e-6 * self.config.spacing).powi(2);
         let found = (0..p.len()).into_par_iter().find_map_first(|a| {
             let mut hit = None;
-            for range in self.grid.candidate_ranges(&p.pos[a]).iter() {
-                for b in range.start..range.end {
-                    if b == a || hit.is_some() {
-                        continue;
-                    }
-                    let r2 = (p.pos[a] - (p.pos[b] + range.shift)).norm_squared();
-                    let fluid_on_wall = p.kind[a] == Kind::Fluid && p.kind[b] == Kind::Wall && r2 < limit2;
-                    if fluid_on_wall || r2 < coincident2 {
-                        hit = Some((a, b, r2.sqrt(), fluid_on_wall));
-                    }
+            self.grid.for_each_neighbor(a, &p.pos, limit2.sqrt(), |b, r| {
+                let r2 = r.norm_squared();
+                let fluid_on_wall = p.kind[a] == Kind::Fluid && p.kind[b] == Kind::Wall;
+                if b != a && hit.is_none() && (fluid_on_wall || r2 < coincident2) {
+                    hit = Some((a, b, r2.sqrt(), fluid_on_wall));
                 }
-            }
+            });
             hit
         });
         match found {
@@ -240,7 +275,7 @@ impl<const D: usize> Simulation<D> {
         }
         self.model.neighbor_records(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records);
         self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &mut self.records, &mut self.wall_velocity_scratch);
-        self.model.rates(&self.grid, &self.stripes, &p.pos, &p.kind, &self.records, &mut self.acc, &mut self.drho);
+        self.model.rates(&self.grid, &self.stripes, &self.pairs, &p.kind, &self.records, &mut self.acc, &mut self.drho);
     }
 
     /// The step the adaptive rule allows now (or the fixed one) [s].
@@ -279,12 +314,16 @@ impl<const D: usize> Simulation<D> {
             integrate::drift(&mut p.pos, &p.vel, dt);
             integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
         }
+        // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
+        self.moved += dt * (self.last.v_max + half * self.last.a_max).max(self.wall_speed);
         let step = self.stats.n_steps + 1;
         let time = self.stats.time + dt;
         let bounds = self.bounds();
         // Stop before sorting a particle outside the grid into a border cell.
         divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
-        self.sort_by_cell();
+        if self.skin_used_up() {
+            self.sort_by_cell();
+        }
         self.evaluate_rates();
         let p = &mut self.particles;
         integrate::kick(&mut p.vel, &self.acc, &p.kind, half);
@@ -312,6 +351,7 @@ impl<const D: usize> Simulation<D> {
         let p = &mut self.particles;
         shifting::shifts(&self.model.kernel, &self.grid, &p.pos, &p.kind, &self.records, diffusivity, self.config.spacing, &mut self.shift);
         p.pos.par_iter_mut().zip(self.shift.par_iter()).for_each(|(x, s)| *x += s);
+        self.moved += self.shift.par_iter().map(|s| s.norm()).reduce(|| 0.0, f64::max);
         integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
     }
 
@@ -385,8 +425,9 @@ impl<const D: usize> Simulation<D> {
         self.particles.rho.iter().map(|&r| self.model.eos.pressure(r)).collect()
     }
 
-    /// The neighbour build of one step alone: sort by cell and reorder (for
-    /// benchmarks and profiling; the state is unchanged but for the order).
+    /// One neighbour build alone: sort by cell, reorder, and build the pair
+    /// list (for benchmarks and profiling; the state is unchanged but for
+    /// the order). A run does this once the skin may be used up.
     pub fn rebuild_neighbors(&mut self) {
         self.in_pool(|s| s.sort_by_cell());
     }
@@ -463,6 +504,109 @@ mod tests {
             assert!((x[1] - (x0[1] - drop)).abs() < 1e-9 * drop);
         }
         assert_eq!(sim.stats().time, 0.5);
+    }
+
+    /// A periodic layer over a wall whose columns of particles move at
+    /// +-4 m/s in turn (with a little noise), so that neighbours close in
+    /// on each other about as fast as the displacement bound allows, and
+    /// half of them cross the periodic boundary.
+    fn stirred_layer() -> Simulation<2> {
+        let (n, dx) = (24, 0.05);
+        let mut pos = block(n, dx);
+        pos.iter_mut().for_each(|x| x[1] += 3.0 * dx);
+        let mut kind = vec![Kind::Fluid; pos.len()];
+        for i in 0..2 * n {
+            pos.push(Vector2::new((i % n) as f64 * dx + 0.25 * dx, (i / n) as f64 * dx + 0.5 * dx));
+            kind.push(Kind::Wall);
+        }
+        let count = pos.len();
+        let mut state = 99u64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let vel = pos
+            .iter()
+            .zip(&kind)
+            .map(|(x, k)| {
+                let column = (x[0] / dx) as i64;
+                let sign = if column % 2 == 0 { 1.0 } else { -1.0 };
+                if *k == Kind::Fluid { Vector2::new(4.0 * sign + 0.2 * uniform(), 0.2 * uniform()) } else { Vector2::zeros() }
+            })
+            .collect();
+        let mut config = Config::new(dx, 1.3 * dx, 40.0, Vector2::new(0.0, 0.0), Vector2::new(n as f64 * dx, 2.0));
+        config.periodic = [true, false];
+        config.gravity = Vector2::new(0.0, -9.81);
+        config.diffusion = DensityDiffusion::Molteni;
+        config.alpha = 0.0; // keeps the approach speed
+        Simulation::new(config, pos, vel, vec![2.5; count], vec![1000.0; count], kind).unwrap()
+    }
+
+    /// Every pair within the support, found by brute force at the nearest
+    /// image, is in the pair list, at every step of a run that rebuilds
+    /// only when the skin may be used up.
+    #[test]
+    fn the_pair_list_holds_every_pair_in_range_between_rebuilds() {
+        let mut sim = stirred_layer();
+        let skin = sim.reach - sim.model.kernel.support;
+        assert!(skin > 0.1 * sim.model.kernel.support);
+        let (mut rebuilds, mut most_moved) = (0, 0.0f64);
+        for _ in 0..60 {
+            let before = sim.moved;
+            sim.step(1).unwrap();
+            rebuilds += (sim.moved < before) as u32;
+            most_moved = most_moved.max(sim.moved);
+            let p = sim.particles();
+            let mut listed = std::collections::HashSet::new();
+            for stripe in sim.stripes.stripes() {
+                for a in stripe.start..stripe.end {
+                    for &b in sim.pairs.partners(stripe.index, a - stripe.start) {
+                        listed.insert((a.min(b as usize), a.max(b as usize)));
+                    }
+                }
+            }
+            let support2 = sim.model.kernel.support.powi(2);
+            for a in 0..p.len() {
+                for b in a + 1..p.len() {
+                    let in_range = sim.grid.separation(&p.pos[a], &p.pos[b]).norm_squared() < support2;
+                    if in_range && !(p.kind[a] == Kind::Wall && p.kind[b] == Kind::Wall) {
+                        assert!(listed.contains(&(a, b)), "step {}: pair {a}, {b} missing", sim.stats().n_steps);
+                    }
+                }
+            }
+        }
+        assert!(rebuilds >= 3, "{rebuilds} rebuilds");
+        assert!(2.0 * most_moved > 0.5 * skin, "the lists were used until the skin was half used up");
+    }
+
+    /// The rates from a pair list that has been used for several steps, some
+    /// particles having crossed the periodic boundary, match those of a
+    /// fresh sort to round-off.
+    #[test]
+    fn rates_from_a_used_pair_list_match_a_fresh_sort() {
+        let mut sim = stirred_layer();
+        let skin = sim.reach - sim.model.kernel.support;
+        let mut steps = 0;
+        while 2.0 * sim.moved < 0.7 * skin {
+            sim.step(1).unwrap();
+            steps += 1;
+        }
+        assert!(steps >= 2, "the list was used for {steps} steps");
+        let by_id = |s: &Simulation<2>| {
+            let rows = s.particles().rows_by_id();
+            (rows.iter().map(|&r| s.acc[r]).collect::<Vec<_>>(), rows.iter().map(|&r| s.drho[r]).collect::<Vec<_>>())
+        };
+        sim.evaluate_rates();
+        let (stale_acc, stale_drho) = by_id(&sim);
+        sim.sort_by_cell();
+        sim.evaluate_rates();
+        let (fresh_acc, fresh_drho) = by_id(&sim);
+        let acc_scale = fresh_acc.iter().map(|a| a.norm()).fold(0.0, f64::max);
+        let drho_scale = fresh_drho.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        for id in 0..stale_acc.len() {
+            assert!((stale_acc[id] - fresh_acc[id]).norm() <= 1e-10 * acc_scale, "particle {id}: {:?} vs {:?}", stale_acc[id], fresh_acc[id]);
+            assert!((stale_drho[id] - fresh_drho[id]).abs() <= 1e-10 * drho_scale, "particle {id}");
+        }
     }
 
     #[test]

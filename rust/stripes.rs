@@ -26,6 +26,8 @@ const MIN_STRIPE: usize = 256;
 /// writes to [start, write_end) (the next plane included).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Stripe {
+    /// Position in the plan.
+    pub index: usize,
     pub start: usize,
     pub end: usize,
     pub write_end: usize,
@@ -49,7 +51,7 @@ impl StripePlan {
             let range = grid.plane_range(first, last);
             if range.len() >= MIN_STRIPE || last == n_planes {
                 let write_end = grid.plane_range(first, (last + 1).min(n_planes)).end;
-                self.stripes.push(Stripe { start: range.start, end: range.end, write_end });
+                self.stripes.push(Stripe { index: self.stripes.len(), start: range.start, end: range.end, write_end });
                 first = last;
             }
         }

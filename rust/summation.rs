@@ -17,18 +17,9 @@ pub fn density_summation<const D: usize>(
     mass: &[f64],
     rho: &mut [f64],
 ) {
-    let support2 = kernel.support * kernel.support;
     rho.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(a, rho_a)| {
-        let xa = pos[a];
         let mut sum = 0.0;
-        for range in grid.candidate_ranges(&xa).iter() {
-            for b in range.start..range.end {
-                let r2 = (xa - (pos[b] + range.shift)).norm_squared();
-                if r2 < support2 {
-                    sum += mass[b] * kernel.w(r2.sqrt());
-                }
-            }
-        }
+        grid.for_each_neighbor(a, pos, kernel.support, |b, r| sum += mass[b] * kernel.w(r.norm()));
         *rho_a = sum;
     });
 }

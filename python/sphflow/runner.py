@@ -141,6 +141,7 @@ def _summary(scene: Scene, sim: Simulation, t_end: float, status: str, error: Op
         "n_fluid": scene.n_fluid,
         "n_wall": scene.n_wall,
         "n_steps": steps,
+        "n_neighbor_builds": stats["n_neighbor_builds"],
         "t_end": stats["time"],
         "t_end_requested": t_end,
         "wall_s": wall_s,

@@ -146,5 +146,6 @@ class Simulation:
         return self._sim.kinds()
 
     def stats(self) -> dict[str, Any]:
-        """n_steps, time [s], dt_min [s], dt_max [s], max_density_deviation [-], wall_s [s]."""
+        """n_steps, n_neighbor_builds (pair-list rebuilds, the first included), time [s],
+        dt_min [s], dt_max [s], max_density_deviation [-], wall_s [s]."""
         return self._sim.stats()
