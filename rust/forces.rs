@@ -42,8 +42,11 @@ pub struct ForceModel<const D: usize> {
 }
 
 /// What a particle offers its neighbours in the pair loop, packed into one
-/// record (80 bytes in 2D) so that a neighbour costs one
-/// contiguous read instead of one per array.
+/// record so that a neighbour costs one contiguous read instead of one per
+/// array: 64 bytes in 2D, 80 in 3D. The velocity the laminar term sees is
+/// kept apart, since only viscous flows read it: with it the 2D record was
+/// 80 bytes and the force pass ~10% slower. (Aligning records to 32 or 64
+/// bytes measured no faster in 2D and slower in 3D.)
 #[derive(Clone, Copy, Debug)]
 #[repr(C)]
 pub struct Neighbor<const D: usize> {
@@ -51,9 +54,6 @@ pub struct Neighbor<const D: usize> {
     pub pos: SVector<f64, D>,
     /// Velocity at the evaluation state [m/s].
     pub vel: SVector<f64, D>,
-    /// Velocity the laminar viscous term sees [m/s]: the velocity itself for
-    /// fluid, the no-slip extrapolation for walls.
-    pub visc_vel: SVector<f64, D>,
     /// Density [kg/m^3].
     pub rho: f64,
     /// p / rho^2 [m^5/(kg s^2)].
@@ -67,7 +67,7 @@ pub struct Neighbor<const D: usize> {
 
 impl<const D: usize> Default for Neighbor<D> {
     fn default() -> Self {
-        Neighbor { pos: SVector::zeros(), vel: SVector::zeros(), visc_vel: SVector::zeros(), rho: 0.0, p_over_rho2: 0.0, mass: 0.0, fluid_volume: 0.0 }
+        Neighbor { pos: SVector::zeros(), vel: SVector::zeros(), rho: 0.0, p_over_rho2: 0.0, mass: 0.0, fluid_volume: 0.0 }
     }
 }
 
@@ -81,7 +81,6 @@ impl<const D: usize> ForceModel<D> {
             *n = Neighbor {
                 pos: pos[i],
                 vel: vel[i],
-                visc_vel: vel[i],
                 rho: r,
                 p_over_rho2: eos.pressure(r) / (r * r),
                 mass: mass[i],
@@ -94,15 +93,18 @@ impl<const D: usize> ForceModel<D> {
     /// Phys. 231:7057): a wall particle carries 2 v_w - v~, with v~
     /// the Shepard interpolation of the fluid velocity at it, so that the
     /// velocity vanishes relative to the wall at the wall surface.
-    /// `scratch` holds one velocity per particle (no allocation per step).
-    pub fn no_slip_wall_velocities(&self, grid: &CellGrid<D>, pos: &[SVector<f64, D>], kind: &[Kind], records: &mut [Neighbor<D>], scratch: &mut Vec<SVector<f64, D>>) {
+    /// Writes into `out` the velocity the laminar term sees at each particle
+    /// (the fluid's own), or leaves it empty where that is just the velocity
+    /// of the records (no laminar viscosity, or slip walls).
+    pub fn no_slip_wall_velocities(&self, grid: &CellGrid<D>, pos: &[SVector<f64, D>], kind: &[Kind], records: &[Neighbor<D>], out: &mut Vec<SVector<f64, D>>) {
         if self.viscosity == 0.0 || !self.no_slip {
+            out.clear();
             return;
         }
-        scratch.resize(records.len(), SVector::zeros());
+        out.resize(records.len(), SVector::zeros());
         let kernel = self.kernel;
         let read: &[Neighbor<D>] = records;
-        scratch.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(a, out)| {
+        out.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(a, out)| {
             let me = read[a];
             *out = me.vel;
             if kind[a] != Kind::Wall {
@@ -120,7 +122,6 @@ impl<const D: usize> ForceModel<D> {
                 *out = me.vel * 2.0 - sum_wv / sum_w;
             }
         });
-        records.par_iter_mut().zip(scratch.par_iter()).with_min_len(MIN_CHUNK).for_each(|(r, v)| r.visc_vel = *v);
     }
 
     /// Density rate d rho/dt [kg/m^3/s] and acceleration [m/s^2] of every
@@ -129,7 +130,7 @@ impl<const D: usize> ForceModel<D> {
     /// stripe schedule of `plan`, so the result does not depend on the number
     /// of threads and momentum is conserved to round-off of the sums. `pairs`
     /// holds the candidate pairs of `plan`'s stripes; `grid` gives the
-    /// periodic images.
+    /// periodic images; `visc_vel` is the velocity the laminar term sees.
     #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
@@ -138,6 +139,7 @@ impl<const D: usize> ForceModel<D> {
         pairs: &PairList,
         kind: &[Kind],
         records: &[Neighbor<D>],
+        visc_vel: &[SVector<f64, D>],
         acc: &mut [SVector<f64, D>],
         drho: &mut [f64],
     ) {
@@ -152,14 +154,14 @@ impl<const D: usize> ForceModel<D> {
             let wendland = |r| kernel.wendland_dw_over_r(r);
             let cubic = |r| kernel.cubic_dw_over_r(r);
             match (kernel.kind, laminar, periodic) {
-                (KernelKind::WendlandC2, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, out, wendland),
-                (KernelKind::WendlandC2, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, out, wendland),
-                (KernelKind::WendlandC2, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, out, wendland),
-                (KernelKind::WendlandC2, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, out, wendland),
-                (KernelKind::CubicSpline, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, out, cubic),
-                (KernelKind::CubicSpline, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, out, cubic),
-                (KernelKind::CubicSpline, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, out, cubic),
-                (KernelKind::CubicSpline, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, out, cubic),
+                (KernelKind::WendlandC2, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
+                (KernelKind::WendlandC2, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
+                (KernelKind::WendlandC2, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
+                (KernelKind::WendlandC2, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
+                (KernelKind::CubicSpline, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
+                (KernelKind::CubicSpline, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
+                (KernelKind::CubicSpline, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
+                (KernelKind::CubicSpline, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
             }
         });
         // Walls are moved by prescription, not by forces.
@@ -173,12 +175,14 @@ impl<const D: usize> ForceModel<D> {
     /// to `out` = (acceleration, density rate, index of their first element).
     /// PERIODIC takes separations to the nearest image.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn stripe_rates<const LAMINAR: bool, const PERIODIC: bool>(
         &self,
         stripe: &Stripe,
         grid: &CellGrid<D>,
         pairs: &PairList,
         records: &[Neighbor<D>],
+        visc_vel: &[SVector<f64, D>],
         out: (&mut [SVector<f64, D>], &mut [f64], usize),
         dw_over_r: impl Fn(f64) -> f64,
     ) {
@@ -246,7 +250,7 @@ impl<const D: usize> ForceModel<D> {
                         // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
                         // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
                         let coeff = laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
-                        pair += (me.visc_vel - nb.visc_vel) * coeff;
+                        pair += (visc_vel[a] - visc_vel[b]) * coeff;
                     }
                     acc_a += pair * nb.mass;
                     acc_out[b - offset] -= pair * me.mass;
@@ -263,5 +267,15 @@ impl<const D: usize> ForceModel<D> {
             acc_out[a - offset] += acc_a;
             drho_out[a - offset] += drho_a;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_2d_record_is_64_bytes() {
+        assert_eq!(std::mem::size_of::<Neighbor<2>>(), 64);
     }
 }

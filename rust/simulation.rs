@@ -70,7 +70,8 @@ pub struct Simulation<const D: usize> {
     rho_pred: Vec<f64>,
     /// Packed per-particle data of the pair loop, rebuilt before each force pass.
     records: Vec<Neighbor<D>>,
-    wall_velocity_scratch: Vec<SVector<f64, D>>,
+    /// The velocity the laminar term sees, where it differs from vel_pred (no-slip walls).
+    viscous_velocities: Vec<SVector<f64, D>>,
     shift: Vec<SVector<f64, D>>,
     order: Vec<u32>,
     scratch: ReorderScratch,
@@ -163,7 +164,7 @@ impl<const D: usize> Simulation<D> {
             vel_pred,
             rho_pred,
             records: vec![Neighbor::default(); n],
-            wall_velocity_scratch: Vec::new(),
+            viscous_velocities: Vec::new(),
             shift: Vec::new(),
             order: Vec::with_capacity(n),
             scratch: ReorderScratch::default(),
@@ -274,8 +275,9 @@ impl<const D: usize> Simulation<D> {
             });
         }
         self.model.neighbor_records(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records);
-        self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &mut self.records, &mut self.wall_velocity_scratch);
-        self.model.rates(&self.grid, &self.stripes, &self.pairs, &p.kind, &self.records, &mut self.acc, &mut self.drho);
+        self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &self.records, &mut self.viscous_velocities);
+        let visc_vel = if self.viscous_velocities.is_empty() { &self.vel_pred } else { &self.viscous_velocities };
+        self.model.rates(&self.grid, &self.stripes, &self.pairs, &p.kind, &self.records, visc_vel, &mut self.acc, &mut self.drho);
     }
 
     /// The step the adaptive rule allows now (or the fixed one) [s].
