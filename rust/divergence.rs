@@ -84,9 +84,10 @@ pub fn check<const D: usize>(
                         problem = Some(Problem { rank: 1, severity: (ratio - 1.0).abs(), row: i, id: p.id[i] });
                     }
                 }
+                // Squared speeds until the end: one square root per pass, not two per particle.
                 if p.kind[i] == Kind::Fluid {
-                    s.v_max = s.v_max.max(v.norm());
-                    s.a_max = s.a_max.max(acc[i].norm());
+                    s.v_max = s.v_max.max(v.norm_squared());
+                    s.a_max = s.a_max.max(acc[i].norm_squared());
                     s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
                 }
                 s.rho_max = s.rho_max.max(rho);
@@ -105,6 +106,7 @@ pub fn check<const D: usize>(
                 (s, worse(pa, pb))
             },
         );
+    let stats = StepStats { v_max: stats.v_max.sqrt(), a_max: stats.a_max.sqrt(), ..stats };
     match problem {
         None => Ok(stats),
         Some(w) => {
