@@ -53,7 +53,28 @@ pub struct Bounds<const D: usize> {
     pub density_window: (f64, f64),
 }
 
+/// The problem at particle i, if any.
+#[inline]
+fn problem_at<const D: usize>(p: &Particles<D>, bounds: &Bounds<D>, i: usize) -> Option<Problem> {
+    let (min, max) = bounds.density_window;
+    let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
+    let ratio = rho / bounds.rho0;
+    if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && rho.is_finite()) {
+        return Some(Problem { rank: 3, severity: 0.0, row: i, id: p.id[i] });
+    }
+    let outside = (0..D).filter(|&d| !bounds.periodic[d]).map(|d| (bounds.lo[d] - x[d]).max(x[d] - bounds.hi[d])).fold(0.0f64, f64::max);
+    if outside > 0.0 {
+        Some(Problem { rank: 2, severity: outside, row: i, id: p.id[i] })
+    } else if p.kind[i] == Kind::Fluid && !(min..=max).contains(&ratio) {
+        Some(Problem { rank: 1, severity: (ratio - 1.0).abs(), row: i, id: p.id[i] })
+    } else {
+        None
+    }
+}
+
 /// Check the state after a step; on failure, name the step, time and worst particle.
+/// One pass gathers the statistics and flags trouble with cheap tests; only
+/// a flagged state is searched again for its worst particle.
 pub fn check<const D: usize>(
     p: &Particles<D>,
     acc: &[SVector<f64, D>],
@@ -62,50 +83,46 @@ pub fn check<const D: usize>(
     time: f64,
 ) -> Result<StepStats, SimError> {
     let (min, max) = bounds.density_window;
-    let (stats, problem) = (0..p.len())
+    // A periodic axis wraps: there only non-finite positions are outside.
+    let lo = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MIN } else { bounds.lo[d] });
+    let hi = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MAX } else { bounds.hi[d] });
+    let (stats, flagged) = (0..p.len())
         .into_par_iter()
         .with_min_len(MIN_CHUNK)
         .fold(
-            || (StepStats::default(), None),
-            |(mut s, worst), i| {
+            || (StepStats::default(), false),
+            |(mut s, flagged), i| {
                 let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
                 let ratio = rho / bounds.rho0;
-                let mut problem = None;
-                if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && rho.is_finite()) {
-                    problem = Some(Problem { rank: 3, severity: 0.0, row: i, id: p.id[i] });
-                } else {
-                    let outside = (0..D)
-                        .filter(|&d| !bounds.periodic[d])
-                        .map(|d| (bounds.lo[d] - x[d]).max(x[d] - bounds.hi[d]))
-                        .fold(0.0f64, f64::max);
-                    if outside > 0.0 {
-                        problem = Some(Problem { rank: 2, severity: outside, row: i, id: p.id[i] });
-                    } else if p.kind[i] == Kind::Fluid && !(min..=max).contains(&ratio) {
-                        problem = Some(Problem { rank: 1, severity: (ratio - 1.0).abs(), row: i, id: p.id[i] });
-                    }
-                }
+                let fluid = p.kind[i] == Kind::Fluid;
+                // NaN fails every comparison, so these catch non-finite values too
+                // (an infinite velocity through its square).
+                let inside = (0..D).all(|d| x[d] >= lo[d] && x[d] <= hi[d]);
+                let speed2 = v.norm_squared();
+                let fine = inside && speed2 < f64::INFINITY && (ratio >= min && ratio <= max || (!fluid && ratio.is_finite()));
                 // Squared speeds until the end: one square root per pass, not two per particle.
-                if p.kind[i] == Kind::Fluid {
-                    s.v_max = s.v_max.max(v.norm_squared());
+                if fluid {
+                    s.v_max = s.v_max.max(speed2);
                     s.a_max = s.a_max.max(acc[i].norm_squared());
                     s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
                 }
                 s.rho_max = s.rho_max.max(rho);
-                (s, worse(worst, problem))
+                (s, flagged || !fine)
             },
         )
         .reduce(
-            || (StepStats::default(), None),
-            |(a, pa), (b, pb)| {
+            || (StepStats::default(), false),
+            |(a, fa), (b, fb)| {
                 let s = StepStats {
                     v_max: a.v_max.max(b.v_max),
                     a_max: a.a_max.max(b.a_max),
                     rho_max: a.rho_max.max(b.rho_max),
                     density_deviation: a.density_deviation.max(b.density_deviation),
                 };
-                (s, worse(pa, pb))
+                (s, fa || fb)
             },
         );
+    let problem = if flagged { (0..p.len()).into_par_iter().map(|i| problem_at(p, bounds, i)).reduce(|| None, worse) } else { None };
     let stats = StepStats { v_max: stats.v_max.sqrt(), a_max: stats.a_max.sqrt(), ..stats };
     match problem {
         None => Ok(stats),
@@ -125,5 +142,61 @@ pub fn check<const D: usize>(
                 density: p.rho[w.row],
             })))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    fn particles() -> Particles<2> {
+        let n = 6;
+        Particles {
+            pos: (0..n).map(|i| Vector2::new(0.1 + 0.1 * i as f64, 0.5)).collect(),
+            vel: vec![Vector2::new(1.0, -2.0); n],
+            rho: vec![1000.0; n],
+            mass: vec![1.0; n],
+            kind: (0..n).map(|i| if i == n - 1 { Kind::Wall } else { Kind::Fluid }).collect(),
+            id: (0..n as u32).rev().collect(),
+        }
+    }
+
+    fn verdict(p: &Particles<2>, periodic: [bool; 2]) -> Result<StepStats, (String, u32)> {
+        let bounds = Bounds { lo: Vector2::zeros(), hi: Vector2::new(1.0, 1.0), periodic, rho0: 1000.0, density_window: (0.7, 1.3) };
+        let acc = vec![Vector2::new(3.0, 4.0); p.len()];
+        check(p, &acc, &bounds, 7, 0.5).map_err(|e| match e {
+            SimError::Diverged(d) => (format!("{:?}", d.reason), d.particle_id),
+            other => panic!("{other}"),
+        })
+    }
+
+    #[test]
+    fn statistics_of_a_sound_state() {
+        let mut p = particles();
+        p.rho[5] = 2000.0; // a wall: outside the window is allowed
+        let s = verdict(&p, [false, false]).unwrap();
+        assert_eq!(s.v_max, 5f64.sqrt());
+        assert_eq!(s.a_max, 5.0);
+        assert_eq!(s.rho_max, 2000.0);
+        assert_eq!(s.density_deviation, 0.0);
+    }
+
+    #[test]
+    fn names_the_worst_problem() {
+        let mut p = particles();
+        p.rho[1] = 1400.0;
+        assert_eq!(verdict(&p, [false, false]).unwrap_err(), ("DensityOutOfWindow { ratio: 1.4, min: 0.7, max: 1.3 }".into(), 4));
+        p.pos[2][0] = 1.5;
+        assert_eq!(verdict(&p, [false, false]).unwrap_err().0, "LeftDomain", "leaving the domain outranks the density");
+        assert_eq!(verdict(&p, [true, false]).unwrap_err().0, "DensityOutOfWindow { ratio: 1.4, min: 0.7, max: 1.3 }", "a periodic axis wraps");
+        p.vel[3][1] = f64::NAN;
+        assert_eq!(verdict(&p, [false, false]).unwrap_err(), ("NotFinite".into(), 2));
+        let mut q = particles();
+        q.pos[0][0] = f64::INFINITY;
+        assert_eq!(verdict(&q, [true, false]).unwrap_err(), ("NotFinite".into(), 5), "infinite on a periodic axis");
+        let mut w = particles();
+        w.rho[5] = f64::NAN;
+        assert_eq!(verdict(&w, [false, false]).unwrap_err(), ("NotFinite".into(), 0), "a wall's density too");
     }
 }
