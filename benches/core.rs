@@ -3,9 +3,12 @@
 //! and a 3D one, started hydrostatic and advanced a few hundred steps, so the
 //! neighbour structure is that of a real run rather than of random points.
 //!
-//! Groups: the neighbour build (sort by cell and reorder), one force pass
-//! (density rate + acceleration; throughput in neighbour-pair interactions),
-//! and one full step (throughput in particles: particle-steps per second).
+//! Groups: the neighbour build (sort by cell, reorder, pair list), one force
+//! pass (density rate + acceleration; throughput in neighbour-pair
+//! interactions), and one full step (throughput in particles: particle-steps
+//! per second). A step rebuilds the pair list only when the skin may be used
+//! up; the bench prints how often that happened in its steps, and
+//! criterion_summary.py adds the build at the rate of a developing dam break.
 //! `cargo bench --bench core -- <filter>` runs a subset, e.g. `-- 2d/100000`;
 //! setting `SPHFLOW_BENCH_CASE=2d/100000` as well skips setting up the other
 //! cases (all four take about a minute), which also keeps a profile clean.
@@ -114,10 +117,20 @@ fn bench_case<const D: usize>(c: &mut Criterion, label: &str, target: usize, set
     group.bench_function(BenchmarkId::from_parameter(target), |b| b.iter(|| sim.evaluate_forces()));
     group.finish();
 
+    let before = sim.stats();
     let mut group = c.benchmark_group(format!("{label}/step"));
     group.sample_size(samples).throughput(Throughput::Elements(n));
     group.bench_function(BenchmarkId::from_parameter(target), |b| b.iter(|| sim.step(1).expect("stable")));
     group.finish();
+    // How many of the measured steps rebuilt the pair list, for criterion_summary.py.
+    let after = sim.stats();
+    let (steps, builds) = (after.n_steps - before.n_steps, after.n_neighbor_builds - before.n_neighbor_builds);
+    eprintln!("{label}/{target}: {builds} neighbour builds in the {steps} steps of the step bench");
+    let record = format!("{{\"steps\": {steps}, \"neighbor_builds\": {builds}}}\n");
+    let path = std::path::Path::new("target/criterion").join(format!("{label}_step_builds_{target}.json"));
+    if let Err(err) = std::fs::create_dir_all("target/criterion").and_then(|_| std::fs::write(&path, record)) {
+        eprintln!("cannot write {}: {err}", path.display());
+    }
 }
 
 fn benches(c: &mut Criterion) {
