@@ -6,7 +6,11 @@ particles (2D dam break), 1 vs 2 threads, and memory per particle.
 Each size runs in its own process: build the dam break (column 1 m x 2 m in
 a 4 m x 4 m tank) at the spacing that gives the size, take warm-up steps, then
 time a run of steps three times with 1 and with 2 threads and keep the
-fastest of the three (the one least disturbed by other load on the machine);
+fastest of the three (the one least disturbed by other load on the machine;
+up to 10^5 particles ten times as many steps, which take milliseconds).
+These are the first steps of the collapse, when the particles move slowly
+and the pair list is rarely rebuilt (the rows give the builds per step);
+criterion_summary.py gives the step with a build every 10 steps.
 memory is the growth of the process's
 resident set from just before the simulation is created to after the timed
 steps, per particle. Writes benches/results/scaling.json and scaling.png.
@@ -47,14 +51,17 @@ CHILD = textwrap.dedent("""
         sim = scene.simulation(threads=threads)
         sim.step(warmup)
         elapsed = float("inf")
+        builds_before = sim.stats()["n_neighbor_builds"]
         for _ in range(3):
             start = time.perf_counter()
             sim.step(steps)
             elapsed = min(elapsed, time.perf_counter() - start)
         after = rss_bytes()
         n = sim.n_particles
+        builds = (sim.stats()["n_neighbor_builds"] - builds_before) / (3 * steps)
         out[f"threads_{threads}"] = {"seconds_per_step": elapsed / steps, "ns_per_particle_step": elapsed / steps / n * 1e9,
-                                     "particle_steps_per_s": n * steps / elapsed, "rss_growth_bytes_per_particle": (after - before) / n}
+                                     "particle_steps_per_s": n * steps / elapsed, "rss_growth_bytes_per_particle": (after - before) / n,
+                                     "neighbor_builds_per_step": builds}
         out["n_particles"] = n
         del sim
     print("RESULT " + json.dumps(out))
@@ -70,7 +77,7 @@ def main() -> int:
     rows = []
     for size in sizes:
         steps = args.steps if size <= 1_000_000 else max(3, args.steps // 2)
-        done = subprocess.run([sys.executable, "-c", CHILD, str(size), str(steps * (3 if size <= 100_000 else 1)), "3"],
+        done = subprocess.run([sys.executable, "-c", CHILD, str(size), str(steps * (10 if size <= 100_000 else 1)), "3"],
                               capture_output=True, text=True)
         if done.returncode != 0:
             print(done.stderr[-2000:], file=sys.stderr)
@@ -80,7 +87,7 @@ def main() -> int:
         t1, t2 = r["threads_1"], r["threads_2"]
         print(f"scaling: {r['n_particles']:>8} particles: {t1['ns_per_particle_step']:.0f} ns (1 thread), {t2['ns_per_particle_step']:.0f} ns "
               f"(2 threads) per particle-step, speed-up {t1['ns_per_particle_step'] / t2['ns_per_particle_step']:.2f}, "
-              f"{t1['rss_growth_bytes_per_particle']:.0f} B/particle", flush=True)
+              f"{t1['rss_growth_bytes_per_particle']:.0f} B/particle, {t2['neighbor_builds_per_step']:.2f} list builds per step", flush=True)
     costs = [r["threads_2"]["ns_per_particle_step"] for r in rows]
     median = sorted(costs)[len(costs) // 2]
     summary = {
