@@ -70,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     flux_parser.add_argument("--out", type=Path, help="CSV time series to write (default RUN_DIR/flux.csv)")
     flux_parser.add_argument("--chart", type=Path, help="chart to write (default: the CSV's name with .png)")
     validate_parser = commands.add_parser("validate", help="run every validation case; write report.md and one chart per case")
-    validate_parser.add_argument("--quick", action="store_true", help="CI resolutions instead of the report's (the full report takes about 5 minutes on 2 cores)")
+    validate_parser.add_argument("--quick", action="store_true", help="CI resolutions instead of the report's (the full report takes about 3 minutes on 2 cores)")
     validate_parser.add_argument("--out", type=Path, default=Path("runs") / "validation", help="output directory (default runs/validation)")
     validate_parser.add_argument("--only", nargs="+", metavar="CASE", help="run only these case groups")
     return parser
