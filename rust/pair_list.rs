@@ -85,8 +85,11 @@ impl PairList {
 }
 
 /// Append to `out` the candidates b in `range` within `reach` of particle
-/// `a`, filtered a batch at a time without branches (about a third are
-/// kept). PERIODIC takes the nearest image; WALL drops wall partners.
+/// `a`, a batch of 64 at a time: the distances, then a bit mask of the kept
+/// (about a third), then their indices, so the first two loops have no
+/// branches and no dependence between candidates. (A loop that compacted
+/// as it went was 1.2x slower in 2D and 1.7-2.2x in 3D and at 10^6.)
+/// PERIODIC takes the nearest image; WALL drops wall partners.
 #[inline(always)]
 fn keep_within<const D: usize, const PERIODIC: bool, const WALL: bool>(
     grid: &CellGrid<D>,
@@ -99,16 +102,25 @@ fn keep_within<const D: usize, const PERIODIC: bool, const WALL: bool>(
 ) {
     let reach2 = reach * reach;
     let xa = pos[a];
-    let mut batch = [0u32; BUILD_BATCH];
+    let mut r2 = [0.0f64; BUILD_BATCH];
     for start in range.clone().step_by(BUILD_BATCH) {
         let end = (start + BUILD_BATCH).min(range.end);
-        let mut n = 0;
-        for (b, xb) in (start..end).zip(&pos[start..end]) {
+        let len = end - start;
+        // Distances first, independent of each other (they vectorise), then
+        // a bit per candidate kept, then the kept indices.
+        for (r2, xb) in r2.iter_mut().zip(&pos[start..end]) {
             let r = if PERIODIC { grid.separation(&xa, xb) } else { xa - xb };
-            batch[n] = b as u32;
-            let keep = r.norm_squared() < reach2;
-            n += (if WALL { keep & (kind[b] != Kind::Wall) } else { keep }) as usize;
+            *r2 = r.norm_squared();
         }
-        out.extend_from_slice(&batch[..n]);
+        let mut keep = 0u64;
+        for (k, &r2) in r2[..len].iter().enumerate() {
+            let near = r2 < reach2;
+            let near = if WALL { near & (kind[start + k] != Kind::Wall) } else { near };
+            keep |= (near as u64) << k;
+        }
+        while keep != 0 {
+            out.push((start + keep.trailing_zeros() as usize) as u32);
+            keep &= keep - 1;
+        }
     }
 }
