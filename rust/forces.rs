@@ -16,7 +16,8 @@ use crate::pair_list::PairList;
 use crate::particles::Kind;
 use crate::stripes::{Stripe, StripePlan};
 
-/// Pairs filtered and evaluated per batch (a 2D list holds about 15, a 3D one about 50).
+/// Pairs filtered and evaluated per batch (a 2D list holds about 15, a 3D one
+/// about 50); 64, the bits of the batch's mask.
 const PAIR_BATCH: usize = 64;
 
 /// Rayon work items of at least this many particles: amortises scheduling.
@@ -203,9 +204,8 @@ impl<const D: usize> ForceModel<D> {
         let support = self.kernel.support;
 
         let support2 = support * support;
-        // Per-batch pair quantities: partner, r = x_a - x_b [m], r^2 [m^2],
+        // Per-batch pair quantities: r = x_a - x_b [m], r^2 [m^2],
         // dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
-        let mut index = [0u32; PAIR_BATCH];
         let mut r_batch = [SVector::<f64, D>::zeros(); PAIR_BATCH];
         let (mut r2_batch, mut f_batch, mut inv_batch) = ([0.0; PAIR_BATCH], [0.0; PAIR_BATCH], [0.0; PAIR_BATCH]);
         for a in stripe.start..stripe.end {
@@ -214,26 +214,28 @@ impl<const D: usize> ForceModel<D> {
             let mut drho_a = 0.0;
             let mut acc_a = SVector::<f64, D>::zeros();
             for partners in pairs.partners(stripe.index, a - stripe.start).chunks(PAIR_BATCH) {
-                // Keep the partners within the support, without branches, so
-                // that the pair loop mispredicts nothing.
-                let mut n = 0;
-                for &b in partners {
+                // Separations, square roots and divisions for the whole batch
+                // first, independent of each other (and of the sums below), so
+                // they overlap in the pipeline; then a bit per partner within
+                // the support (the skin's are skipped, without a compaction
+                // that would chain each store to the previous test).
+                for ((&b, r_out), r2_out) in partners.iter().zip(r_batch.iter_mut()).zip(r2_batch.iter_mut()) {
                     let xb = &records[b as usize].pos;
                     let r = if PERIODIC { grid.separation(&me.pos, xb) } else { me.pos - xb };
-                    let r2 = r.norm_squared();
-                    index[n] = b;
-                    r_batch[n] = r;
-                    r2_batch[n] = r2;
-                    n += (r2 < support2) as usize;
+                    *r_out = r;
+                    *r2_out = r.norm_squared();
                 }
-                // The square roots and divisions first, independent of each other
-                // (and of the sums below), so they overlap in the pipeline.
-                for ((f, inv), &r2) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(&r2_batch[..n]) {
+                let len = partners.len();
+                let mut keep = 0u64;
+                for (k, ((f, inv), &r2)) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(&r2_batch[..len]).enumerate() {
                     *f = dw_over_r(r2.sqrt());
                     *inv = 1.0 / (r2 + eta2);
+                    keep |= ((r2 < support2) as u64) << k;
                 }
-                for k in 0..n {
-                    let b = index[k] as usize;
+                while keep != 0 {
+                    let k = keep.trailing_zeros() as usize;
+                    keep &= keep - 1;
+                    let b = partners[k] as usize;
                     let nb = &records[b];
                     let nb_fluid = nb.fluid_volume > 0.0;
                     let (r, r2, f, inv_r2_eta2) = (r_batch[k], r2_batch[k], f_batch[k], inv_batch[k]);
