@@ -321,11 +321,22 @@ impl<const D: usize> CellGrid<D> {
     fn visit_ranges(&self, ranges: RangeList, a: usize, pos: &[SVector<f64, D>], radius: f64, mut interact: impl FnMut(usize, &SVector<f64, D>)) {
         let radius2 = radius * radius;
         let xa = pos[a];
+        // A batch of separations, then a bit per candidate within the radius,
+        // then the visits in order: no branch on each candidate's distance
+        // (about a third pass).
+        let mut r = [SVector::<f64, D>::zeros(); 64];
         for range in ranges.iter() {
-            for (b, x) in (range.start..range.end).zip(&pos[range.start..range.end]) {
-                let r = self.separation(&xa, x);
-                if r.norm_squared() < radius2 {
-                    interact(b, &r);
+            for start in (range.start..range.end).step_by(64) {
+                let end = (start + 64).min(range.end);
+                let mut keep = 0u64;
+                for (k, (r, x)) in r.iter_mut().zip(&pos[start..end]).enumerate() {
+                    *r = self.separation(&xa, x);
+                    keep |= ((r.norm_squared() < radius2) as u64) << k;
+                }
+                while keep != 0 {
+                    let k = keep.trailing_zeros() as usize;
+                    keep &= keep - 1;
+                    interact(start + k, &r[k]);
                 }
             }
         }
