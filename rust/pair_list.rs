@@ -73,15 +73,6 @@ impl PairList {
         let list = &self.stripes[stripe];
         &list.partners[list.first[k] as usize..list.first[k + 1] as usize]
     }
-
-    /// Number of pairs held.
-    pub fn len(&self) -> usize {
-        self.stripes.iter().map(|s| s.partners.len()).sum()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 /// Append to `out` the candidates b in `range` within `reach` of particle
