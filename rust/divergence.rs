@@ -86,42 +86,43 @@ pub fn check<const D: usize>(
     // A periodic axis wraps: there only non-finite positions are outside.
     let lo = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MIN } else { bounds.lo[d] });
     let hi = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MAX } else { bounds.hi[d] });
-    let (stats, flagged) = (0..p.len())
-        .into_par_iter()
-        .with_min_len(MIN_CHUNK)
-        .fold(
-            || (StepStats::default(), false),
-            |(mut s, flagged), i| {
-                let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
-                let ratio = rho / bounds.rho0;
-                let fluid = p.kind[i] == Kind::Fluid;
-                // NaN fails every comparison, so these catch non-finite values too
-                // (an infinite velocity through its square).
-                let inside = (0..D).all(|d| x[d] >= lo[d] && x[d] <= hi[d]);
-                let speed2 = v.norm_squared();
-                let fine = inside && speed2 < f64::INFINITY && (ratio >= min && ratio <= max || (!fluid && ratio.is_finite()));
-                // Squared speeds until the end: one square root per pass, not two per particle.
-                if fluid {
-                    s.v_max = s.v_max.max(speed2);
-                    s.a_max = s.a_max.max(acc[i].norm_squared());
-                    s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
-                }
-                s.rho_max = s.rho_max.max(rho);
-                (s, flagged || !fine)
-            },
-        )
-        .reduce(
-            || (StepStats::default(), false),
-            |(a, fa), (b, fb)| {
-                let s = StepStats {
-                    v_max: a.v_max.max(b.v_max),
-                    a_max: a.a_max.max(b.a_max),
-                    rho_max: a.rho_max.max(b.rho_max),
-                    density_deviation: a.density_deviation.max(b.density_deviation),
-                };
-                (s, fa || fb)
-            },
-        );
+    // Plain loops over chunks: the statistics stay in registers (a fold's
+    // closure, when not inlined, went through memory at every particle).
+    let chunk_stats = |range: std::ops::Range<usize>| {
+        let (mut s, mut flagged) = (StepStats::default(), false);
+        for i in range {
+            let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
+            let ratio = rho / bounds.rho0;
+            let fluid = p.kind[i] == Kind::Fluid;
+            // NaN fails every comparison, so these catch non-finite values too
+            // (an infinite velocity through its square).
+            let inside = (0..D).all(|d| x[d] >= lo[d] && x[d] <= hi[d]);
+            let speed2 = v.norm_squared();
+            let fine = inside && speed2 < f64::INFINITY && (ratio >= min && ratio <= max || (!fluid && ratio.is_finite()));
+            // Squared speeds until the end: one square root per pass, not two per particle.
+            if fluid {
+                s.v_max = s.v_max.max(speed2);
+                s.a_max = s.a_max.max(acc[i].norm_squared());
+                s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
+            }
+            s.rho_max = s.rho_max.max(rho);
+            flagged |= !fine;
+        }
+        (s, flagged)
+    };
+    let n = p.len();
+    let (stats, flagged) = (0..n.div_ceil(MIN_CHUNK)).into_par_iter().map(|c| chunk_stats(c * MIN_CHUNK..n.min((c + 1) * MIN_CHUNK))).reduce(
+        || (StepStats::default(), false),
+        |(a, fa), (b, fb)| {
+            let s = StepStats {
+                v_max: a.v_max.max(b.v_max),
+                a_max: a.a_max.max(b.a_max),
+                rho_max: a.rho_max.max(b.rho_max),
+                density_deviation: a.density_deviation.max(b.density_deviation),
+            };
+            (s, fa || fb)
+        },
+    );
     let problem = if flagged { (0..p.len()).into_par_iter().map(|i| problem_at(p, bounds, i)).reduce(|| None, worse) } else { None };
     let stats = StepStats { v_max: stats.v_max.sqrt(), a_max: stats.a_max.sqrt(), ..stats };
     match problem {

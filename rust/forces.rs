@@ -77,16 +77,19 @@ impl<const D: usize> ForceModel<D> {
     /// the equation of state and the divisions are done once per particle here.
     pub fn neighbor_records(&self, pos: &[SVector<f64, D>], vel: &[SVector<f64, D>], rho: &[f64], mass: &[f64], kind: &[Kind], out: &mut [Neighbor<D>]) {
         let eos = self.eos;
-        out.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(i, n)| {
-            let r = rho[i];
-            *n = Neighbor {
-                pos: pos[i],
-                vel: vel[i],
-                rho: r,
-                p_over_rho2: eos.pressure(r) / (r * r),
-                mass: mass[i],
-                fluid_volume: if kind[i] == Kind::Fluid { mass[i] / r } else { 0.0 },
-            };
+        out.par_chunks_mut(MIN_CHUNK).enumerate().for_each(|(c, out)| {
+            let first = c * MIN_CHUNK;
+            for (i, n) in (first..).zip(out) {
+                let r = rho[i];
+                *n = Neighbor {
+                    pos: pos[i],
+                    vel: vel[i],
+                    rho: r,
+                    p_over_rho2: eos.pressure(r) / (r * r),
+                    mass: mass[i],
+                    fluid_volume: if kind[i] == Kind::Fluid { mass[i] / r } else { 0.0 },
+                };
+            }
         });
     }
 
@@ -147,8 +150,8 @@ impl<const D: usize> ForceModel<D> {
         // Choose the kernel once, outside the pair loop.
         let kernel = self.kernel;
         let laminar = self.viscosity > 0.0;
-        acc.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|a| *a = SVector::zeros());
-        drho.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|d| *d = 0.0);
+        acc.par_chunks_mut(MIN_CHUNK).for_each(|a| a.fill(SVector::zeros()));
+        drho.par_chunks_mut(MIN_CHUNK).for_each(|d| d.fill(0.0));
         let periodic = grid.any_periodic();
         plan.run(acc, drho, |stripe, acc, drho, offset| {
             let out = (acc, drho, offset);
@@ -167,8 +170,10 @@ impl<const D: usize> ForceModel<D> {
         });
         // Walls are moved by prescription, not by forces.
         let gravity = self.gravity;
-        acc.par_iter_mut().zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|(a, k)| {
-            *a = if *k == Kind::Fluid { *a + gravity } else { SVector::zeros() };
+        acc.par_chunks_mut(MIN_CHUNK).zip(kind.par_chunks(MIN_CHUNK)).for_each(|(acc, kind)| {
+            for (a, k) in acc.iter_mut().zip(kind) {
+                *a = if *k == Kind::Fluid { *a + gravity } else { SVector::zeros() };
+            }
         });
     }
 

@@ -39,6 +39,63 @@ impl TimeStepRule {
     }
 }
 
+/// The state a step starts from and its predictions, per particle.
+pub struct StepState<'a, const D: usize> {
+    pub pos: &'a mut [SVector<f64, D>],
+    pub vel: &'a mut [SVector<f64, D>],
+    pub rho: &'a mut [f64],
+    pub kind: &'a [Kind],
+    /// Derivatives at the start of the step.
+    pub acc: &'a [SVector<f64, D>],
+    pub drho: &'a [f64],
+    /// Written: the velocity and density predicted at the end of the step.
+    pub vel_pred: &'a mut [SVector<f64, D>],
+    pub rho_pred: &'a mut [f64],
+}
+
+/// The first half of a step in one pass (the module's scheme): the
+/// predictions v^n + dt a^n and rho^n + dt D^n (unless the density is
+/// summed), the half kicks of v and rho, and the drift of x, wrapped into
+/// periodic axes. Walls keep their velocity and the density floor of
+/// `kick_density`. One pass instead of six: at 3 600 particles each
+/// fork-join cost about as much as its work.
+pub fn begin_step<const D: usize>(s: StepState<'_, D>, dt: f64, rho0: f64, summed_density: bool, domain: (&SVector<f64, D>, &SVector<f64, D>), periodic: &[bool; D]) {
+    let half = 0.5 * dt;
+    let wraps = periodic.iter().any(|&p| p);
+    let chunks = (
+        s.pos.par_chunks_mut(MIN_CHUNK),
+        s.vel.par_chunks_mut(MIN_CHUNK),
+        s.rho.par_chunks_mut(MIN_CHUNK),
+        s.vel_pred.par_chunks_mut(MIN_CHUNK),
+        s.rho_pred.par_chunks_mut(MIN_CHUNK),
+        s.kind.par_chunks(MIN_CHUNK),
+        s.acc.par_chunks(MIN_CHUNK),
+        s.drho.par_chunks(MIN_CHUNK),
+    );
+    // A plain loop per chunk, which the compiler keeps in registers.
+    chunks.into_par_iter().for_each(|(pos, vel, rho, vel_pred, rho_pred, kind, acc, drho)| {
+        for i in 0..pos.len() {
+            let fluid = kind[i] == Kind::Fluid;
+            vel_pred[i] = if fluid { vel[i] + acc[i] * dt } else { vel[i] };
+            if !summed_density {
+                let value = rho[i] + drho[i] * dt;
+                rho_pred[i] = if fluid { value } else { value.max(rho0) };
+                rho[i] += drho[i] * half;
+                if !fluid {
+                    rho[i] = rho[i].max(rho0);
+                }
+            }
+            if fluid {
+                vel[i] += acc[i] * half;
+            }
+            pos[i] += vel[i] * dt;
+            if wraps {
+                wrap_into(&mut pos[i], domain.0, domain.1, periodic);
+            }
+        }
+    });
+}
+
 /// v <- v + dt a for fluid particles; walls keep their prescribed velocity.
 pub fn kick<const D: usize>(vel: &mut [SVector<f64, D>], acc: &[SVector<f64, D>], kind: &[Kind], dt: f64) {
     vel.par_iter_mut().zip(acc.par_iter()).zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|((v, a), k)| {
@@ -48,29 +105,8 @@ pub fn kick<const D: usize>(vel: &mut [SVector<f64, D>], acc: &[SVector<f64, D>]
     });
 }
 
-/// out <- v + dt a for fluid particles, out <- v for walls.
-pub fn predict_velocity<const D: usize>(
-    out: &mut [SVector<f64, D>],
-    vel: &[SVector<f64, D>],
-    acc: &[SVector<f64, D>],
-    kind: &[Kind],
-    dt: f64,
-) {
-    out.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(i, o)| {
-        *o = if kind[i] == Kind::Fluid { vel[i] + acc[i] * dt } else { vel[i] };
-    });
-}
-
-/// out <- rho + dt D. Walls never go below the rest density: a wall particle
-/// in suction would attract fluid into it (Crespo et al. 2007, CMC 5:173).
-pub fn advance_density(out: &mut [f64], rho: &[f64], drho: &[f64], kind: &[Kind], dt: f64, rho0: f64) {
-    out.par_iter_mut().enumerate().with_min_len(MIN_CHUNK).for_each(|(i, o)| {
-        let value = rho[i] + drho[i] * dt;
-        *o = if kind[i] == Kind::Wall { value.max(rho0) } else { value };
-    });
-}
-
-/// rho <- rho + dt D in place, with the same wall floor as `advance_density`.
+/// rho <- rho + dt D in place. Walls never go below the rest density: a wall
+/// particle in suction would attract fluid into it (Crespo et al. 2007, CMC 5:173).
 pub fn kick_density(rho: &mut [f64], drho: &[f64], kind: &[Kind], dt: f64, rho0: f64) {
     rho.par_iter_mut().zip(drho.par_iter()).zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|((r, d), k)| {
         *r += d * dt;
@@ -80,30 +116,28 @@ pub fn kick_density(rho: &mut [f64], drho: &[f64], kind: &[Kind], dt: f64, rho0:
     });
 }
 
-/// x <- x + dt v for every particle (walls move with their prescribed velocity).
-pub fn drift<const D: usize>(pos: &mut [SVector<f64, D>], vel: &[SVector<f64, D>], dt: f64) {
-    pos.par_iter_mut().zip(vel.par_iter()).with_min_len(MIN_CHUNK).for_each(|(x, v)| *x += v * dt);
-}
-
 /// Map positions on periodic axes back into [lo, hi).
 pub fn wrap_periodic<const D: usize>(pos: &mut [SVector<f64, D>], lo: &SVector<f64, D>, hi: &SVector<f64, D>, periodic: &[bool; D]) {
     if !periodic.iter().any(|&p| p) {
         return;
     }
-    pos.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|x| {
-        for d in 0..D {
-            if periodic[d] {
-                let length = hi[d] - lo[d];
-                if x[d] < lo[d] || x[d] >= hi[d] {
-                    x[d] -= length * ((x[d] - lo[d]) / length).floor();
-                    // Round-off can land exactly on hi.
-                    if x[d] >= hi[d] {
-                        x[d] = lo[d];
-                    }
+    pos.par_iter_mut().with_min_len(MIN_CHUNK).for_each(|x| wrap_into(x, lo, hi, periodic));
+}
+
+#[inline(always)]
+fn wrap_into<const D: usize>(x: &mut SVector<f64, D>, lo: &SVector<f64, D>, hi: &SVector<f64, D>, periodic: &[bool; D]) {
+    for d in 0..D {
+        if periodic[d] {
+            let length = hi[d] - lo[d];
+            if x[d] < lo[d] || x[d] >= hi[d] {
+                x[d] -= length * ((x[d] - lo[d]) / length).floor();
+                // Round-off can land exactly on hi.
+                if x[d] >= hi[d] {
+                    x[d] = lo[d];
                 }
             }
         }
-    });
+    }
 }
 
 #[cfg(test)]
@@ -119,6 +153,49 @@ mod tests {
         assert!((force_limited - 0.25 * (0.01f64 / 1e6).sqrt()).abs() < 1e-15);
         let viscous = TimeStepRule { viscosity: 1.0, ..rule };
         assert_eq!(viscous.dt(1.0, 0.0, 0.0), 0.125 * 0.01 * 0.01);
+    }
+
+    /// One fluid and one wall particle through the first half of a step,
+    /// against the scheme written out by hand (dt = 0.5, exact in binary).
+    #[test]
+    fn begin_step_follows_the_scheme() {
+        let (dt, rho0) = (0.5, 1000.0);
+        let mut pos = vec![Vector2::new(0.25, 0.5), Vector2::new(0.5, 0.0)];
+        let mut vel = vec![Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.0)];
+        let mut rho = vec![1000.0, 1000.0];
+        let (acc, drho) = (vec![Vector2::new(0.0, -8.0); 2], vec![4.0, -4.0]);
+        let (mut vel_pred, mut rho_pred) = (vec![Vector2::zeros(); 2], vec![0.0; 2]);
+        let state = StepState {
+            pos: &mut pos,
+            vel: &mut vel,
+            rho: &mut rho,
+            kind: &[Kind::Fluid, Kind::Wall],
+            acc: &acc,
+            drho: &drho,
+            vel_pred: &mut vel_pred,
+            rho_pred: &mut rho_pred,
+        };
+        begin_step(state, dt, rho0, false, (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
+        assert_eq!(vel_pred, [Vector2::new(1.0, -4.0), Vector2::new(0.5, 0.0)], "walls keep their velocity");
+        assert_eq!(rho_pred, [1002.0, 1000.0], "a wall's density stays at rho0 or above");
+        assert_eq!(rho, [1001.0, 1000.0]);
+        assert_eq!(vel, [Vector2::new(1.0, -2.0), Vector2::new(0.5, 0.0)]);
+        // The wall drifts with its velocity across the periodic axis and wraps.
+        assert_eq!(pos, [Vector2::new(0.75, -0.5), Vector2::new(0.75, 0.0)]);
+        let mut summed = vec![1000.0; 2];
+        let state = StepState {
+            pos: &mut pos,
+            vel: &mut vel,
+            rho: &mut summed,
+            kind: &[Kind::Fluid, Kind::Wall],
+            acc: &acc,
+            drho: &drho,
+            vel_pred: &mut vel_pred,
+            rho_pred: &mut rho_pred,
+        };
+        begin_step(state, dt, rho0, true, (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
+        assert_eq!(summed, [1000.0; 2], "a summed density is left to the summation");
+        assert_eq!(pos[1], Vector2::new(0.0, 0.0), "wrapped into [0, 1)");
     }
 
     #[test]

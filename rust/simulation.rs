@@ -306,15 +306,17 @@ impl<const D: usize> Simulation<D> {
         let summation = self.config.density_method == DensityMethod::Summation;
         {
             let p = &mut self.particles;
-            // Predictions at the end of the step, from the current derivatives.
-            integrate::predict_velocity(&mut self.vel_pred, &p.vel, &self.acc, &p.kind, dt);
-            if !summation {
-                integrate::advance_density(&mut self.rho_pred, &p.rho, &self.drho, &p.kind, dt, rho0);
-                integrate::kick_density(&mut p.rho, &self.drho, &p.kind, half, rho0);
-            }
-            integrate::kick(&mut p.vel, &self.acc, &p.kind, half);
-            integrate::drift(&mut p.pos, &p.vel, dt);
-            integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
+            let state = integrate::StepState {
+                pos: &mut p.pos,
+                vel: &mut p.vel,
+                rho: &mut p.rho,
+                kind: &p.kind,
+                acc: &self.acc,
+                drho: &self.drho,
+                vel_pred: &mut self.vel_pred,
+                rho_pred: &mut self.rho_pred,
+            };
+            integrate::begin_step(state, dt, rho0, summation, (&self.config.domain_lo, &self.config.domain_hi), &self.config.periodic);
         }
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
         self.moved += dt * (self.last.v_max + half * self.last.a_max).max(self.wall_speed);
