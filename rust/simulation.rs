@@ -75,6 +75,7 @@ pub struct Simulation<const D: usize> {
     shift: Vec<SVector<f64, D>>,
     order: Vec<u32>,
     scratch: ReorderScratch,
+    /// The worker threads (out of the struct while a call runs in them).
     pool: Option<rayon::ThreadPool>,
     last: StepStats,
     stats: RunStats,
@@ -138,15 +139,16 @@ impl<const D: usize> Simulation<D> {
         let reach = ((1.0 + SKIN) * kernel.support).min(shortest_period).max(kernel.support);
         let grid = CellGrid::new(config.domain_lo, config.domain_hi, reach, config.periodic)?;
         let wall_speed = vel.iter().zip(&kind).filter(|(_, k)| **k == Kind::Wall).map(|(v, _)| v.norm()).fold(0.0, f64::max);
-        let pool = match config.threads {
-            None => None,
-            Some(t) => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build()
-                    .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?,
-            ),
-        };
+        // A pool of its own even for all cores (num_threads 0: rayon's
+        // default), so that the step loop runs on one of its workers: called
+        // from outside a pool, each of a step's parallel passes would queue a
+        // job and put the caller to sleep until it is done (a third of a step
+        // at 3 600 particles).
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads.unwrap_or(0))
+            .build()
+            .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
+        let pool = Some(pool);
         let id = (0..n as u32).collect();
         let (vel_pred, rho_pred) = (vel.clone(), rho.clone());
         let mut sim = Simulation {
