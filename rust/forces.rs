@@ -210,9 +210,11 @@ impl<const D: usize> ForceModel<D> {
 
         let support2 = support * support;
         // Per-batch pair quantities: r = x_a - x_b [m], r^2 [m^2],
-        // dW/dr / r [m^-(D+2)] and 1 / (r^2 + eta^2) [m^-2].
+        // dW/dr / r [m^-(D+2)], rho_a + rho_b [kg/m^3] and
+        // 1 / ((r^2 + eta^2)(rho_a + rho_b)) [m/kg].
         let mut r_batch = [SVector::<f64, D>::zeros(); PAIR_BATCH];
         let (mut r2_batch, mut f_batch, mut inv_batch) = ([0.0; PAIR_BATCH], [0.0; PAIR_BATCH], [0.0; PAIR_BATCH]);
+        let mut rho_sum_batch = [0.0; PAIR_BATCH];
         for a in stripe.start..stripe.end {
             let me = records[a];
             let me_fluid = me.fluid_volume > 0.0;
@@ -224,17 +226,18 @@ impl<const D: usize> ForceModel<D> {
                 // they overlap in the pipeline; then a bit per partner within
                 // the support (the skin's are skipped, without a compaction
                 // that would chain each store to the previous test).
-                for ((&b, r_out), r2_out) in partners.iter().zip(r_batch.iter_mut()).zip(r2_batch.iter_mut()) {
-                    let xb = &records[b as usize].pos;
-                    let r = if PERIODIC { grid.separation(&me.pos, xb) } else { me.pos - xb };
+                for (((&b, r_out), r2_out), rho_sum) in partners.iter().zip(r_batch.iter_mut()).zip(r2_batch.iter_mut()).zip(rho_sum_batch.iter_mut()) {
+                    let nb = &records[b as usize];
+                    let r = if PERIODIC { grid.separation(&me.pos, &nb.pos) } else { me.pos - nb.pos };
                     *r_out = r;
                     *r2_out = r.norm_squared();
+                    *rho_sum = me.rho + nb.rho;
                 }
                 let len = partners.len();
                 let mut keep = 0u64;
-                for (k, ((f, inv), &r2)) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(&r2_batch[..len]).enumerate() {
+                for (k, (((f, inv), &r2), &rho_sum)) in f_batch.iter_mut().zip(inv_batch.iter_mut()).zip(&r2_batch[..len]).zip(&rho_sum_batch[..len]).enumerate() {
                     *f = dw_over_r(r2.sqrt());
-                    *inv = 1.0 / (r2 + eta2);
+                    *inv = 1.0 / ((r2 + eta2) * rho_sum);
                     keep |= ((r2 < support2) as u64) << k;
                 }
                 while keep != 0 {
@@ -243,7 +246,10 @@ impl<const D: usize> ForceModel<D> {
                     let b = partners[k] as usize;
                     let nb = &records[b];
                     let nb_fluid = nb.fluid_volume > 0.0;
-                    let (r, r2, f, inv_r2_eta2) = (r_batch[k], r2_batch[k], f_batch[k], inv_batch[k]);
+                    // One division per pair for both 1 / (r^2 + eta^2) and 1 / (rho_a + rho_b).
+                    let (r, r2, f, inv) = (r_batch[k], r2_batch[k], f_batch[k], inv_batch[k]);
+                    let rho_sum = rho_sum_batch[k];
+                    let inv_r2_eta2 = inv * rho_sum;
                     let vr = (me.vel - nb.vel).dot(&r);
                     // Continuity: d rho_a/dt = sum_b m_b v_ab . grad_a W_ab (symmetric in a, b).
                     let continuity = vr * f;
@@ -251,12 +257,12 @@ impl<const D: usize> ForceModel<D> {
                     // Monaghan (1992) artificial viscosity on approaching pairs (v_ab . r < 0):
                     // Pi_ab = -alpha c0 mu_ab / rho_mean, mu_ab = h v_ab . r / (r^2 + eta^2).
                     // Antisymmetric: b gets the same pair term with m_a and the opposite sign.
-                    let pi = viscosity * vr.min(0.0) * inv_r2_eta2 / (me.rho + nb.rho);
+                    let pi = viscosity * vr.min(0.0) * inv;
                     let mut pair = r * ((pi - (me.p_over_rho2 + nb.p_over_rho2)) * f);
                     if LAMINAR {
                         // Morris, Fox & Zhu (1997), J. Comput. Phys. 136:214: sum_b m_b (mu_a + mu_b)/(rho_a rho_b)
                         // (r . grad_a W)/(r^2 + eta^2) v_ab, with mu = rho nu and r . grad_a W = f r^2.
-                        let coeff = laminar * (me.rho + nb.rho) / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
+                        let coeff = laminar * rho_sum / (me.rho * nb.rho) * f * r2 * inv_r2_eta2;
                         pair += (visc_vel[a] - visc_vel[b]) * coeff;
                     }
                     acc_a += pair * nb.mass;
