@@ -40,6 +40,31 @@ pub struct ForceModel<const D: usize> {
     pub delta: f64,
     /// Body acceleration [m/s^2].
     pub gravity: SVector<f64, D>,
+    /// The instruction set of the pair loop: `Isa::detect()`, or the
+    /// baseline (tests compare the two). Avx2 only where the CPU has it,
+    /// which is why this is not public.
+    pub(crate) isa: Isa,
+}
+
+/// Instruction sets the pair loop is compiled for. The wheel targets the
+/// x86-64 baseline, so that it runs on any x86-64 CPU, and picks the AVX2
+/// build at run time where the CPU has it. Both give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Isa {
+    /// The best the CPU running this has.
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Isa::Avx2;
+        }
+        Isa::Baseline
+    }
 }
 
 /// What a particle offers its neighbours in the pair loop, packed into one
@@ -147,25 +172,18 @@ impl<const D: usize> ForceModel<D> {
         acc: &mut [SVector<f64, D>],
         drho: &mut [f64],
     ) {
-        // Choose the kernel once, outside the pair loop.
-        let kernel = self.kernel;
         let laminar = self.viscosity > 0.0;
         acc.par_chunks_mut(MIN_CHUNK).for_each(|a| a.fill(SVector::zeros()));
         drho.par_chunks_mut(MIN_CHUNK).for_each(|d| d.fill(0.0));
         let periodic = grid.any_periodic();
+        let isa = self.isa;
         plan.run(acc, drho, |stripe, acc, drho, offset| {
             let out = (acc, drho, offset);
-            let wendland = |r| kernel.wendland_dw_over_r(r);
-            let cubic = |r| kernel.cubic_dw_over_r(r);
-            match (kernel.kind, laminar, periodic) {
-                (KernelKind::WendlandC2, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
-                (KernelKind::WendlandC2, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
-                (KernelKind::WendlandC2, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
-                (KernelKind::WendlandC2, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
-                (KernelKind::CubicSpline, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
-                (KernelKind::CubicSpline, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
-                (KernelKind::CubicSpline, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
-                (KernelKind::CubicSpline, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
+            match isa {
+                Isa::Baseline => self.stripe_rates_of(stripe, grid, pairs, records, visc_vel, out, laminar, periodic),
+                // SAFETY: `isa` is Avx2 only where the CPU has AVX2 (the field's contract).
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { self.stripe_rates_avx2(stripe, grid, pairs, records, visc_vel, out, laminar, periodic) },
             }
         });
         // Walls are moved by prescription, not by forces.
@@ -175,6 +193,56 @@ impl<const D: usize> ForceModel<D> {
                 *a = if *k == Kind::Fluid { *a + gravity } else { SVector::zeros() };
             }
         });
+    }
+
+    /// The pair loop compiled for AVX2: four lanes in the batch loops where
+    /// the portable build (x86-64 baseline, SSE2) has two. No FMA: a fused
+    /// a * b + c rounds differently, and both builds give the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn stripe_rates_avx2(
+        &self,
+        stripe: &Stripe,
+        grid: &CellGrid<D>,
+        pairs: &PairList,
+        records: &[Neighbor<D>],
+        visc_vel: &[SVector<f64, D>],
+        out: (&mut [SVector<f64, D>], &mut [f64], usize),
+        laminar: bool,
+        periodic: bool,
+    ) {
+        self.stripe_rates_of(stripe, grid, pairs, records, visc_vel, out, laminar, periodic);
+    }
+
+    /// `stripe_rates` with the kernel and the model's options chosen once,
+    /// outside the pair loop.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn stripe_rates_of(
+        &self,
+        stripe: &Stripe,
+        grid: &CellGrid<D>,
+        pairs: &PairList,
+        records: &[Neighbor<D>],
+        visc_vel: &[SVector<f64, D>],
+        out: (&mut [SVector<f64, D>], &mut [f64], usize),
+        laminar: bool,
+        periodic: bool,
+    ) {
+        let kernel = self.kernel;
+        let wendland = |r| kernel.wendland_dw_over_r(r);
+        let cubic = |r| kernel.cubic_dw_over_r(r);
+        match (kernel.kind, laminar, periodic) {
+            (KernelKind::WendlandC2, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
+            (KernelKind::WendlandC2, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
+            (KernelKind::WendlandC2, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, wendland),
+            (KernelKind::WendlandC2, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, wendland),
+            (KernelKind::CubicSpline, false, false) => self.stripe_rates::<false, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
+            (KernelKind::CubicSpline, false, true) => self.stripe_rates::<false, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
+            (KernelKind::CubicSpline, true, false) => self.stripe_rates::<true, false>(stripe, grid, pairs, records, visc_vel, out, cubic),
+            (KernelKind::CubicSpline, true, true) => self.stripe_rates::<true, true>(stripe, grid, pairs, records, visc_vel, out, cubic),
+        }
     }
 
     /// The pairs of one stripe's particles with their listed partners, added

@@ -9,7 +9,7 @@ use crate::config::{Config, DensityMethod};
 use crate::divergence::{self, Bounds, StepStats};
 use crate::eos::Tait;
 use crate::error::SimError;
-use crate::forces::{ForceModel, Neighbor};
+use crate::forces::{Isa, ForceModel, Neighbor};
 use crate::integrate;
 use crate::kernel::Kernel;
 use crate::neighbors::CellGrid;
@@ -132,6 +132,7 @@ impl<const D: usize> Simulation<D> {
             diffusion: config.diffusion,
             delta: config.delta,
             gravity: config.gravity,
+            isa: Isa::detect(),
         };
         // The skin shrinks where a short periodic axis has no room for
         // three cells that wide (down to none: then every step rebuilds).
@@ -486,6 +487,7 @@ fn check_positive(name: &str, values: &[f64]) -> Result<(), SimError> {
 mod tests {
     use super::*;
     use crate::config::DensityDiffusion;
+    use crate::kernel::KernelKind;
     use nalgebra::Vector2;
 
     fn block(n: usize, dx: f64) -> Vec<Vector2<f64>> {
@@ -517,6 +519,10 @@ mod tests {
     /// on each other about as fast as the displacement bound allows, and
     /// half of them cross the periodic boundary.
     fn stirred_layer() -> Simulation<2> {
+        stirred_layer_with(|_| {})
+    }
+
+    fn stirred_layer_with(adjust: impl FnOnce(&mut Config<2>)) -> Simulation<2> {
         let (n, dx) = (24, 0.05);
         let mut pos = block(n, dx);
         pos.iter_mut().for_each(|x| x[1] += 3.0 * dx);
@@ -545,7 +551,47 @@ mod tests {
         config.gravity = Vector2::new(0.0, -9.81);
         config.diffusion = DensityDiffusion::Molteni;
         config.alpha = 0.0; // keeps the approach speed
+        adjust(&mut config);
         Simulation::new(config, pos, vel, vec![2.5; count], vec![1000.0; count], kind).unwrap()
+    }
+
+    /// The pair loop's AVX2 build gives the same bits as the portable one,
+    /// for each branch of the model (kernel, laminar viscosity with no-slip
+    /// walls, periodic images, density diffusion), after a few steps.
+    #[test]
+    fn the_avx2_pair_loop_gives_the_same_bits_as_the_baseline() {
+        if Isa::detect() == Isa::Baseline {
+            eprintln!("skipped: this CPU has no AVX2");
+            return;
+        }
+        let variants: [(&str, fn(&mut Config<2>)); 4] = [
+            ("periodic, Wendland, Molteni", |_| {}),
+            ("cubic spline, artificial viscosity", |c| {
+                c.kernel = KernelKind::CubicSpline;
+                c.alpha = 0.1;
+            }),
+            ("laminar, no-slip walls, Fourtakas", |c| {
+                c.viscosity = 1e-2;
+                c.no_slip = true;
+                c.diffusion = DensityDiffusion::Fourtakas;
+            }),
+            ("no periodic axis", |c| {
+                c.periodic = [false, false];
+                c.domain_lo = Vector2::new(-0.5, 0.0);
+                c.domain_hi = Vector2::new(1.7, 2.0);
+            }),
+        ];
+        for (name, adjust) in variants {
+            let mut sim = stirred_layer_with(adjust);
+            sim.step(3).unwrap();
+            sim.model.isa = Isa::Baseline;
+            sim.evaluate_rates();
+            let (acc, drho) = (sim.acc.clone(), sim.drho.clone());
+            sim.model.isa = Isa::detect();
+            sim.evaluate_rates();
+            assert!(acc.iter().any(|a| a.norm() > 0.0), "{name}: no forces");
+            assert!(acc == sim.acc && drho == sim.drho, "{name}: the AVX2 pair loop differs from the baseline");
+        }
     }
 
     /// Every pair within the support, found by brute force at the nearest
