@@ -45,6 +45,9 @@ impl PairList {
             list.first.clear();
             list.partners.clear();
             list.first.push(0);
+            // Scratch for the candidates' distances, set up once per stripe:
+            // zeroing it at each call was 12% of a build.
+            let mut r2 = [0.0f64; BUILD_BATCH];
             let mut a = stripe.start;
             while a < stripe.end {
                 // The particles of one cell share all but the start of their stencil.
@@ -54,10 +57,10 @@ impl PairList {
                     let own = (a + 1).min(own_end)..own_end;
                     for range in std::iter::once(own).chain(rest.iter().map(|r| r.start..r.end)) {
                         match (periodic, kind[a] == Kind::Wall) {
-                            (false, false) => keep_within::<D, false, false>(grid, pos, kind, a, range, reach, &mut list.partners),
-                            (false, true) => keep_within::<D, false, true>(grid, pos, kind, a, range, reach, &mut list.partners),
-                            (true, false) => keep_within::<D, true, false>(grid, pos, kind, a, range, reach, &mut list.partners),
-                            (true, true) => keep_within::<D, true, true>(grid, pos, kind, a, range, reach, &mut list.partners),
+                            (false, false) => keep_within::<D, false, false>(grid, pos, kind, a, range, reach, &mut r2, &mut list.partners),
+                            (false, true) => keep_within::<D, false, true>(grid, pos, kind, a, range, reach, &mut r2, &mut list.partners),
+                            (true, false) => keep_within::<D, true, false>(grid, pos, kind, a, range, reach, &mut r2, &mut list.partners),
+                            (true, true) => keep_within::<D, true, true>(grid, pos, kind, a, range, reach, &mut r2, &mut list.partners),
                         }
                     }
                     list.first.push(list.partners.len() as u32);
@@ -80,8 +83,10 @@ impl PairList {
 /// (about a third), then their indices, so the first two loops have no
 /// branches and no dependence between candidates. (A loop that compacted
 /// as it went was 1.2x slower in 2D and 1.7-2.2x in 3D and at 10^6.)
-/// PERIODIC takes the nearest image; WALL drops wall partners.
+/// PERIODIC takes the nearest image; WALL drops wall partners. `r2` is
+/// scratch.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn keep_within<const D: usize, const PERIODIC: bool, const WALL: bool>(
     grid: &CellGrid<D>,
     pos: &[SVector<f64, D>],
@@ -89,11 +94,11 @@ fn keep_within<const D: usize, const PERIODIC: bool, const WALL: bool>(
     a: usize,
     range: std::ops::Range<usize>,
     reach: f64,
+    r2: &mut [f64; BUILD_BATCH],
     out: &mut Vec<u32>,
 ) {
     let reach2 = reach * reach;
     let xa = pos[a];
-    let mut r2 = [0.0f64; BUILD_BATCH];
     for start in range.clone().step_by(BUILD_BATCH) {
         let end = (start + BUILD_BATCH).min(range.end);
         let len = end - start;
