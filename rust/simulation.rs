@@ -215,9 +215,9 @@ impl<const D: usize> Simulation<D> {
     /// stripes and the pair list.
     fn sort_by_cell(&mut self) {
         self.grid.sort(&self.particles.pos, &mut self.order);
-        self.stripes.build(&self.grid);
         self.particles.reorder(&self.order, &mut [&mut self.vel_pred, &mut self.acc], &mut [&mut self.rho_pred, &mut self.drho], &mut self.scratch);
         let p = &self.particles;
+        self.stripes.build(&self.grid, &p.kind);
         self.pairs.build(&self.grid, &self.stripes, &p.pos, &p.kind, self.reach);
         self.moved = 0.0;
         self.stats.n_neighbor_builds += 1;

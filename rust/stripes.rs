@@ -16,11 +16,13 @@
 use rayon::prelude::*;
 
 use crate::neighbors::CellGrid;
+use crate::particles::Kind;
 
-/// Stripes hold at least this many particles (but for the last): enough
-/// work per task to amortise scheduling, and still tens of tasks per colour
-/// for load balance from 10^4 particles up.
-const MIN_STRIPE: usize = 256;
+/// Stripes hold at least this many fluid particles (but for the last): enough
+/// work per task to amortise scheduling, and still 8 tasks per colour or
+/// more at PySPH's dam break (2 200 fluid particles). Counting fluid and
+/// 128 ran that case 2.5% faster than counting all particles and 256.
+const MIN_STRIPE: usize = 128;
 
 /// The particles [start, end) of consecutive planes; the pair loop over them
 /// writes to [start, write_end) (the next plane included).
@@ -41,15 +43,21 @@ pub struct StripePlan {
 }
 
 impl StripePlan {
-    /// Cut the current cell order of `grid` into stripes.
-    pub fn build<const D: usize>(&mut self, grid: &CellGrid<D>) {
+    /// Cut the current cell order of `grid` into stripes, of at least
+    /// MIN_STRIPE fluid particles each: the work of a stripe is about its
+    /// fluid's (walls have no wall partners), so stripes of wall alone
+    /// would leave a thread idle.
+    pub fn build<const D: usize>(&mut self, grid: &CellGrid<D>, kind: &[Kind]) {
         let (n_planes, periodic) = grid.planes();
         self.stripes.clear();
         self.wraps = periodic;
         let mut first = 0;
+        let mut fluid = 0;
         for last in 1..=n_planes {
             let range = grid.plane_range(first, last);
-            if range.len() >= MIN_STRIPE || last == n_planes {
+            fluid += kind[grid.plane_range(last - 1, last)].iter().filter(|&&k| k == Kind::Fluid).count();
+            if fluid >= MIN_STRIPE || last == n_planes {
+                fluid = 0;
                 let write_end = grid.plane_range(first, (last + 1).min(n_planes)).end;
                 self.stripes.push(Stripe { index: self.stripes.len(), start: range.start, end: range.end, write_end });
                 first = last;
@@ -115,7 +123,7 @@ mod tests {
     fn stripes_tile_the_particles_and_write_one_plane_ahead() {
         let (grid, sorted) = grid_with(&lattice(60), [false, false]);
         let mut plan = StripePlan::default();
-        plan.build(&grid);
+        plan.build(&grid, &vec![Kind::Fluid; sorted.len()]);
         let stripes = plan.stripes();
         assert!(stripes.len() > 4);
         assert_eq!(stripes[0].start, 0);
@@ -136,7 +144,7 @@ mod tests {
     fn every_pair_is_written_once_from_each_side_on_a_periodic_grid() {
         let (grid, sorted) = grid_with(&lattice(40), [true, true]);
         let mut plan = StripePlan::default();
-        plan.build(&grid);
+        plan.build(&grid, &vec![Kind::Fluid; sorted.len()]);
         let n = sorted.len();
         let (mut count, mut other) = (vec![0u32; n], vec![0u32; n]);
         plan.run(&mut count, &mut other, |stripe, count, _, offset| {
