@@ -7,12 +7,14 @@ Reads criterion's target/criterion/*/*/new/{benchmark,estimates}.json. A
 "pair interaction" is an ordered neighbour pair (a, b), wall-wall excluded, as
 Simulation::interaction_count counts them; the pass evaluates each unordered
 pair once and writes both particles. The roofline: flops per interaction
-(counted from forces.rs: about 58 per evaluated pair with the square root and
-the two divisions counted as one each, so 29 per interaction; the candidate
+(counted from forces.rs: about 59 per evaluated pair with the square root and
+the division counted as one each, so 29.5 per interaction; the candidate
 filter not counted) times the measured interactions/s, against the cores' peak
 (2 cores x an assumed 2.9 GHz, since this VM reports no clock, x 16
 double-precision flops per cycle with AVX2 FMA: about 93 GFlop/s; 4 per cycle
-with the SSE2 baseline the wheel is built for: 23 GFlop/s).
+with the SSE2 baseline the wheel is built for: 23 GFlop/s). The pair loop
+runs its AVX2 build where the CPU has it (without FMA, which would round
+differently from the baseline).
 
 A step rebuilds the pair list only once the skin may be used up, and the
 bench's settled state moves slowly, so its steps rebuild less often than a
@@ -32,7 +34,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 CRITERION = HERE.parent / "target" / "criterion"
-FLOPS_PER_PAIR = 29
+FLOPS_PER_PAIR = 29.5
 PEAK_AVX2_FMA = 2 * 2.9e9 * 16
 PEAK_SSE2 = 2 * 2.9e9 * 4
 REBUILD_INTERVAL = 10
