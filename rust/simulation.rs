@@ -564,7 +564,8 @@ mod tests {
             eprintln!("skipped: this CPU has no AVX2");
             return;
         }
-        let variants: [(&str, fn(&mut Config<2>)); 4] = [
+        type Adjust = fn(&mut Config<2>);
+        let variants: [(&str, Adjust); 4] = [
             ("periodic, Wendland, Molteni", |_| {}),
             ("cubic spline, artificial viscosity", |c| {
                 c.kernel = KernelKind::CubicSpline;
