@@ -72,6 +72,79 @@ fn problem_at<const D: usize>(p: &Particles<D>, bounds: &Bounds<D>, i: usize) ->
     }
 }
 
+/// The tests of `check` for one particle, with the bounds unpacked once per pass.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits<const D: usize> {
+    /// The domain, widened to all finite numbers on periodic axes (which wrap,
+    /// so that there only non-finite positions are outside).
+    lo: SVector<f64, D>,
+    hi: SVector<f64, D>,
+    rho0: f64,
+    density_window: (f64, f64),
+}
+
+impl<const D: usize> Limits<D> {
+    pub fn new(bounds: &Bounds<D>) -> Limits<D> {
+        Limits {
+            lo: SVector::from_fn(|d, _| if bounds.periodic[d] { f64::MIN } else { bounds.lo[d] }),
+            hi: SVector::from_fn(|d, _| if bounds.periodic[d] { f64::MAX } else { bounds.hi[d] }),
+            rho0: bounds.rho0,
+            density_window: bounds.density_window,
+        }
+    }
+}
+
+/// The statistics of particles seen so far, and whether any of them looked
+/// wrong to the cheap tests. Passes over the particles that write the state
+/// fold it in as they go (`integrate`), which saves a pass of its own.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tally {
+    /// With v_max and a_max squared: one square root per pass, not two per particle.
+    squared: StepStats,
+    flagged: bool,
+}
+
+impl Tally {
+    /// Count one particle in, at position x, velocity v, density rho and acceleration acc.
+    #[inline(always)]
+    pub fn add<const D: usize>(&mut self, limits: &Limits<D>, x: &SVector<f64, D>, v: &SVector<f64, D>, rho: f64, acc: &SVector<f64, D>, fluid: bool) {
+        let (min, max) = limits.density_window;
+        let ratio = rho / limits.rho0;
+        // NaN fails every comparison, so these catch non-finite values too
+        // (an infinite velocity through its square).
+        let inside = (0..D).all(|d| x[d] >= limits.lo[d] && x[d] <= limits.hi[d]);
+        let speed2 = v.norm_squared();
+        let fine = inside && speed2 < f64::INFINITY && (ratio >= min && ratio <= max || (!fluid && ratio.is_finite()));
+        let s = &mut self.squared;
+        if fluid {
+            s.v_max = s.v_max.max(speed2);
+            s.a_max = s.a_max.max(acc.norm_squared());
+            s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
+        }
+        s.rho_max = s.rho_max.max(rho);
+        self.flagged |= !fine;
+    }
+
+    /// Whether some particle looked wrong (then `verdict` finds the worst).
+    pub fn flagged(&self) -> bool {
+        self.flagged
+    }
+
+    /// The tally of both sets of particles.
+    pub fn merge(self, other: Tally) -> Tally {
+        let (a, b) = (self.squared, other.squared);
+        Tally {
+            squared: StepStats {
+                v_max: a.v_max.max(b.v_max),
+                a_max: a.a_max.max(b.a_max),
+                rho_max: a.rho_max.max(b.rho_max),
+                density_deviation: a.density_deviation.max(b.density_deviation),
+            },
+            flagged: self.flagged || other.flagged,
+        }
+    }
+}
+
 /// Check the state after a step; on failure, name the step, time and worst particle.
 /// One pass gathers the statistics and flags trouble with cheap tests; only
 /// a flagged state is searched again for its worst particle.
@@ -82,49 +155,28 @@ pub fn check<const D: usize>(
     step: u64,
     time: f64,
 ) -> Result<StepStats, SimError> {
-    let (min, max) = bounds.density_window;
-    // A periodic axis wraps: there only non-finite positions are outside.
-    let lo = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MIN } else { bounds.lo[d] });
-    let hi = SVector::<f64, D>::from_fn(|d, _| if bounds.periodic[d] { f64::MAX } else { bounds.hi[d] });
+    let limits = Limits::new(bounds);
     // Plain loops over chunks: the statistics stay in registers (a fold's
     // closure, when not inlined, went through memory at every particle).
-    let chunk_stats = |range: std::ops::Range<usize>| {
-        let (mut s, mut flagged) = (StepStats::default(), false);
+    let chunk_tally = |range: std::ops::Range<usize>| {
+        let mut tally = Tally::default();
         for i in range {
-            let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
-            let ratio = rho / bounds.rho0;
-            let fluid = p.kind[i] == Kind::Fluid;
-            // NaN fails every comparison, so these catch non-finite values too
-            // (an infinite velocity through its square).
-            let inside = (0..D).all(|d| x[d] >= lo[d] && x[d] <= hi[d]);
-            let speed2 = v.norm_squared();
-            let fine = inside && speed2 < f64::INFINITY && (ratio >= min && ratio <= max || (!fluid && ratio.is_finite()));
-            // Squared speeds until the end: one square root per pass, not two per particle.
-            if fluid {
-                s.v_max = s.v_max.max(speed2);
-                s.a_max = s.a_max.max(acc[i].norm_squared());
-                s.density_deviation = s.density_deviation.max((ratio - 1.0).abs());
-            }
-            s.rho_max = s.rho_max.max(rho);
-            flagged |= !fine;
+            tally.add(&limits, &p.pos[i], &p.vel[i], p.rho[i], &acc[i], p.kind[i] == Kind::Fluid);
         }
-        (s, flagged)
+        tally
     };
     let n = p.len();
-    let (stats, flagged) = (0..n.div_ceil(MIN_CHUNK)).into_par_iter().map(|c| chunk_stats(c * MIN_CHUNK..n.min((c + 1) * MIN_CHUNK))).reduce(
-        || (StepStats::default(), false),
-        |(a, fa), (b, fb)| {
-            let s = StepStats {
-                v_max: a.v_max.max(b.v_max),
-                a_max: a.a_max.max(b.a_max),
-                rho_max: a.rho_max.max(b.rho_max),
-                density_deviation: a.density_deviation.max(b.density_deviation),
-            };
-            (s, fa || fb)
-        },
-    );
-    let problem = if flagged { (0..p.len()).into_par_iter().map(|i| problem_at(p, bounds, i)).reduce(|| None, worse) } else { None };
-    let stats = StepStats { v_max: stats.v_max.sqrt(), a_max: stats.a_max.sqrt(), ..stats };
+    let tally = (0..n.div_ceil(MIN_CHUNK)).into_par_iter().map(|c| chunk_tally(c * MIN_CHUNK..n.min((c + 1) * MIN_CHUNK))).reduce(Tally::default, Tally::merge);
+    verdict(p, bounds, tally, step, time)
+}
+
+/// The statistics of a tally of all particles of `p`, or, if it flagged
+/// trouble, the divergence at the worst particle.
+pub fn verdict<const D: usize>(p: &Particles<D>, bounds: &Bounds<D>, tally: Tally, step: u64, time: f64) -> Result<StepStats, SimError> {
+    let (min, max) = bounds.density_window;
+    let problem = if tally.flagged { (0..p.len()).into_par_iter().map(|i| problem_at(p, bounds, i)).reduce(|| None, worse) } else { None };
+    let s = tally.squared;
+    let stats = StepStats { v_max: s.v_max.sqrt(), a_max: s.a_max.sqrt(), ..s };
     match problem {
         None => Ok(stats),
         Some(w) => {

@@ -98,22 +98,40 @@ impl<const D: usize> Default for Neighbor<D> {
 }
 
 impl<const D: usize> ForceModel<D> {
-    /// The neighbour records of every particle at the state (pos, vel, rho):
-    /// the equation of state and the divisions are done once per particle here.
-    pub fn neighbor_records(&self, pos: &[SVector<f64, D>], vel: &[SVector<f64, D>], rho: &[f64], mass: &[f64], kind: &[Kind], out: &mut [Neighbor<D>]) {
-        let eos = self.eos;
-        out.par_chunks_mut(MIN_CHUNK).enumerate().for_each(|(c, out)| {
+    /// The neighbour records of every particle at the state (pos, vel, rho),
+    /// with the equation of state and the divisions done once per particle;
+    /// and the rates set to what `rates` adds the pair terms to: gravity on
+    /// the fluid, zero density rate. One pass for both: at 3 600 particles
+    /// a fork-join costs about as much as the work of a light pass.
+    #[allow(clippy::too_many_arguments)]
+    pub fn prepare(
+        &self,
+        pos: &[SVector<f64, D>],
+        vel: &[SVector<f64, D>],
+        rho: &[f64],
+        mass: &[f64],
+        kind: &[Kind],
+        out: &mut [Neighbor<D>],
+        acc: &mut [SVector<f64, D>],
+        drho: &mut [f64],
+    ) {
+        let (eos, gravity) = (self.eos, self.gravity);
+        let chunks = (out.par_chunks_mut(MIN_CHUNK), acc.par_chunks_mut(MIN_CHUNK), drho.par_chunks_mut(MIN_CHUNK));
+        chunks.into_par_iter().enumerate().for_each(|(c, (out, acc, drho))| {
             let first = c * MIN_CHUNK;
-            for (i, n) in (first..).zip(out) {
+            for (k, i) in (first..first + out.len()).enumerate() {
                 let r = rho[i];
-                *n = Neighbor {
+                let fluid = kind[i] == Kind::Fluid;
+                out[k] = Neighbor {
                     pos: pos[i],
                     vel: vel[i],
                     rho: r,
                     p_over_rho2: eos.pressure(r) / (r * r),
                     mass: mass[i],
-                    fluid_volume: if kind[i] == Kind::Fluid { mass[i] / r } else { 0.0 },
+                    fluid_volume: if fluid { mass[i] / r } else { 0.0 },
                 };
+                acc[k] = if fluid { gravity } else { SVector::zeros() };
+                drho[k] = 0.0;
             }
         });
     }
@@ -154,27 +172,27 @@ impl<const D: usize> ForceModel<D> {
     }
 
     /// Density rate d rho/dt [kg/m^3/s] and acceleration [m/s^2] of every
-    /// particle. Each neighbour pair is evaluated once and written to both
+    /// particle: the pair terms, added to `acc` and `drho` as `prepare` set
+    /// them. Each neighbour pair is evaluated once and written to both
     /// particles (the terms are symmetric or antisymmetric in a, b), in the
     /// stripe schedule of `plan`, so the result does not depend on the number
-    /// of threads and momentum is conserved to round-off of the sums. `pairs`
-    /// holds the candidate pairs of `plan`'s stripes; `grid` gives the
-    /// periodic images; `visc_vel` is the velocity the laminar term sees.
+    /// of threads and momentum is conserved to round-off of the sums. Walls
+    /// receive the fluid's reaction too, though nothing moves them by it
+    /// (`integrate::end_step` clears it). `pairs` holds the candidate pairs
+    /// of `plan`'s stripes; `grid` gives the periodic images; `visc_vel` is
+    /// the velocity the laminar term sees.
     #[allow(clippy::too_many_arguments)]
     pub fn rates(
         &self,
         grid: &CellGrid<D>,
         plan: &StripePlan,
         pairs: &PairList,
-        kind: &[Kind],
         records: &[Neighbor<D>],
         visc_vel: &[SVector<f64, D>],
         acc: &mut [SVector<f64, D>],
         drho: &mut [f64],
     ) {
         let laminar = self.viscosity > 0.0;
-        acc.par_chunks_mut(MIN_CHUNK).for_each(|a| a.fill(SVector::zeros()));
-        drho.par_chunks_mut(MIN_CHUNK).for_each(|d| d.fill(0.0));
         let periodic = grid.any_periodic();
         let isa = self.isa;
         plan.run(acc, drho, |stripe, acc, drho, offset| {
@@ -184,13 +202,6 @@ impl<const D: usize> ForceModel<D> {
                 // SAFETY: `isa` is Avx2 only where the CPU has AVX2 (the field's contract).
                 #[cfg(target_arch = "x86_64")]
                 Isa::Avx2 => unsafe { self.stripe_rates_avx2(stripe, grid, pairs, records, visc_vel, out, laminar, periodic) },
-            }
-        });
-        // Walls are moved by prescription, not by forces.
-        let gravity = self.gravity;
-        acc.par_chunks_mut(MIN_CHUNK).zip(kind.par_chunks(MIN_CHUNK)).for_each(|(acc, kind)| {
-            for (a, k) in acc.iter_mut().zip(kind) {
-                *a = if *k == Kind::Fluid { *a + gravity } else { SVector::zeros() };
             }
         });
     }

@@ -13,6 +13,7 @@
 use nalgebra::SVector;
 use rayon::prelude::*;
 
+use crate::divergence::{Limits, Tally};
 use crate::forces::MIN_CHUNK;
 use crate::particles::Kind;
 
@@ -56,10 +57,12 @@ pub struct StepState<'a, const D: usize> {
 /// The first half of a step in one pass (the module's scheme): the
 /// predictions v^n + dt a^n and rho^n + dt D^n (unless the density is
 /// summed), the half kicks of v and rho, and the drift of x, wrapped into
-/// periodic axes. Walls keep their velocity and the density floor of
-/// `kick_density`. One pass instead of six: at 3 600 particles each
-/// fork-join cost about as much as its work.
-pub fn begin_step<const D: usize>(s: StepState<'_, D>, dt: f64, rho0: f64, summed_density: bool, domain: (&SVector<f64, D>, &SVector<f64, D>), periodic: &[bool; D]) {
+/// periodic axes. Walls keep their velocity and never go below the rest
+/// density (see `end_step`). Returns the tally of the drifted state, so that
+/// a particle gone astray stops the run before it is sorted into the grid.
+/// One pass instead of seven: at 3 600 particles each fork-join cost about
+/// as much as its work.
+pub fn begin_step<const D: usize>(s: StepState<'_, D>, dt: f64, rho0: f64, summed_density: bool, limits: &Limits<D>, domain: (&SVector<f64, D>, &SVector<f64, D>), periodic: &[bool; D]) -> Tally {
     let half = 0.5 * dt;
     let wraps = periodic.iter().any(|&p| p);
     let chunks = (
@@ -73,47 +76,90 @@ pub fn begin_step<const D: usize>(s: StepState<'_, D>, dt: f64, rho0: f64, summe
         s.drho.par_chunks(MIN_CHUNK),
     );
     // A plain loop per chunk, which the compiler keeps in registers.
-    chunks.into_par_iter().for_each(|(pos, vel, rho, vel_pred, rho_pred, kind, acc, drho)| {
-        for i in 0..pos.len() {
-            let fluid = kind[i] == Kind::Fluid;
-            vel_pred[i] = if fluid { vel[i] + acc[i] * dt } else { vel[i] };
-            if !summed_density {
-                let value = rho[i] + drho[i] * dt;
-                rho_pred[i] = if fluid { value } else { value.max(rho0) };
-                rho[i] += drho[i] * half;
-                if !fluid {
-                    rho[i] = rho[i].max(rho0);
+    chunks
+        .into_par_iter()
+        .map(|(pos, vel, rho, vel_pred, rho_pred, kind, acc, drho)| {
+            let mut tally = Tally::default();
+            for i in 0..pos.len() {
+                let fluid = kind[i] == Kind::Fluid;
+                vel_pred[i] = if fluid { vel[i] + acc[i] * dt } else { vel[i] };
+                if !summed_density {
+                    let value = rho[i] + drho[i] * dt;
+                    rho_pred[i] = if fluid { value } else { value.max(rho0) };
+                    rho[i] += drho[i] * half;
+                    if !fluid {
+                        rho[i] = rho[i].max(rho0);
+                    }
                 }
+                if fluid {
+                    vel[i] += acc[i] * half;
+                }
+                pos[i] += vel[i] * dt;
+                if wraps {
+                    wrap_into(&mut pos[i], domain.0, domain.1, periodic);
+                }
+                tally.add(limits, &pos[i], &vel[i], rho[i], &acc[i], fluid);
             }
-            if fluid {
-                vel[i] += acc[i] * half;
-            }
-            pos[i] += vel[i] * dt;
-            if wraps {
-                wrap_into(&mut pos[i], domain.0, domain.1, periodic);
-            }
-        }
-    });
+            tally
+        })
+        .reduce(Tally::default, Tally::merge)
 }
 
-/// v <- v + dt a for fluid particles; walls keep their prescribed velocity.
-pub fn kick<const D: usize>(vel: &mut [SVector<f64, D>], acc: &[SVector<f64, D>], kind: &[Kind], dt: f64) {
-    vel.par_iter_mut().zip(acc.par_iter()).zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|((v, a), k)| {
-        if *k == Kind::Fluid {
-            *v += a * dt;
-        }
-    });
+/// The state the second half of a step updates, per particle.
+pub struct EndState<'a, const D: usize> {
+    pub pos: &'a [SVector<f64, D>],
+    pub vel: &'a mut [SVector<f64, D>],
+    pub rho: &'a mut [f64],
+    pub kind: &'a [Kind],
+    /// The rates at the predicted state; the walls' accelerations are cleared.
+    pub acc: &'a mut [SVector<f64, D>],
+    pub drho: &'a [f64],
+    /// The summed density at the end of the step, where the density is summed.
+    pub rho_pred: &'a [f64],
 }
 
-/// rho <- rho + dt D in place. Walls never go below the rest density: a wall
-/// particle in suction would attract fluid into it (Crespo et al. 2007, CMC 5:173).
-pub fn kick_density(rho: &mut [f64], drho: &[f64], kind: &[Kind], dt: f64, rho0: f64) {
-    rho.par_iter_mut().zip(drho.par_iter()).zip(kind.par_iter()).with_min_len(MIN_CHUNK).for_each(|((r, d), k)| {
-        *r += d * dt;
-        if *k == Kind::Wall {
-            *r = r.max(rho0);
-        }
-    });
+/// The second half of a step in one pass: the half kicks
+/// v^{n+1} = v^{n+1/2} + dt/2 a^{n+1} and rho^{n+1} = rho^{n+1/2} + dt/2 D^{n+1}
+/// (or the summed density). Walls keep their prescribed velocity, and their
+/// acceleration is set to zero (the pair loop leaves them the fluid's
+/// reaction, which moves nothing). Their density never goes below the rest
+/// density: a wall particle in suction would attract fluid into it (Crespo
+/// et al. 2007, CMC 5:173). Returns the tally of the new state.
+pub fn end_step<const D: usize>(s: EndState<'_, D>, dt: f64, rho0: f64, summed_density: bool, limits: &Limits<D>) -> Tally {
+    let half = 0.5 * dt;
+    let chunks = (
+        s.pos.par_chunks(MIN_CHUNK),
+        s.vel.par_chunks_mut(MIN_CHUNK),
+        s.rho.par_chunks_mut(MIN_CHUNK),
+        s.kind.par_chunks(MIN_CHUNK),
+        s.acc.par_chunks_mut(MIN_CHUNK),
+        s.drho.par_chunks(MIN_CHUNK),
+        s.rho_pred.par_chunks(MIN_CHUNK),
+    );
+    chunks
+        .into_par_iter()
+        .map(|(pos, vel, rho, kind, acc, drho, rho_pred)| {
+            let mut tally = Tally::default();
+            for i in 0..pos.len() {
+                let fluid = kind[i] == Kind::Fluid;
+                if fluid {
+                    vel[i] += acc[i] * half;
+                } else {
+                    acc[i] = SVector::zeros();
+                }
+                if summed_density {
+                    rho[i] = rho_pred[i];
+                } else {
+                    rho[i] += drho[i] * half;
+                    if !fluid {
+                        rho[i] = rho[i].max(rho0);
+                    }
+                }
+                tally.add(limits, &pos[i], &vel[i], rho[i], &acc[i], fluid);
+            }
+            tally
+        })
+        .reduce(Tally::default, Tally::merge)
 }
 
 /// Map positions on periodic axes back into [lo, hi).
@@ -143,6 +189,8 @@ fn wrap_into<const D: usize>(x: &mut SVector<f64, D>, lo: &SVector<f64, D>, hi: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::divergence::{self, Bounds};
+    use crate::particles::Particles;
     use nalgebra::Vector2;
 
     #[test]
@@ -153,6 +201,14 @@ mod tests {
         assert!((force_limited - 0.25 * (0.01f64 / 1e6).sqrt()).abs() < 1e-15);
         let viscous = TimeStepRule { viscosity: 1.0, ..rule };
         assert_eq!(viscous.dt(1.0, 0.0, 0.0), 0.125 * 0.01 * 0.01);
+    }
+
+    fn bounds() -> Bounds<2> {
+        Bounds { lo: Vector2::zeros(), hi: Vector2::new(1.0, 1.0), periodic: [true, false], rho0: 1000.0, density_window: (0.9, 1.1) }
+    }
+
+    fn limits() -> Limits<2> {
+        Limits::new(&bounds())
     }
 
     /// One fluid and one wall particle through the first half of a step,
@@ -175,7 +231,8 @@ mod tests {
             vel_pred: &mut vel_pred,
             rho_pred: &mut rho_pred,
         };
-        begin_step(state, dt, rho0, false, (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
+        let drifted = begin_step(state, dt, rho0, false, &limits(), (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
+        assert!(drifted.flagged(), "the fluid particle drifted out through the bottom");
         assert_eq!(vel_pred, [Vector2::new(1.0, -4.0), Vector2::new(0.5, 0.0)], "walls keep their velocity");
         assert_eq!(rho_pred, [1002.0, 1000.0], "a wall's density stays at rho0 or above");
         assert_eq!(rho, [1001.0, 1000.0]);
@@ -193,9 +250,42 @@ mod tests {
             vel_pred: &mut vel_pred,
             rho_pred: &mut rho_pred,
         };
-        begin_step(state, dt, rho0, true, (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
+        begin_step(state, dt, rho0, true, &limits(), (&Vector2::zeros(), &Vector2::new(1.0, 1.0)), &[true, false]);
         assert_eq!(summed, [1000.0; 2], "a summed density is left to the summation");
         assert_eq!(pos[1], Vector2::new(0.0, 0.0), "wrapped into [0, 1)");
+    }
+
+    /// The second half of the same step, and its tally against the state by hand.
+    #[test]
+    fn end_step_follows_the_scheme() {
+        let (dt, rho0) = (0.5, 1000.0);
+        let mut p = Particles {
+            pos: vec![Vector2::new(0.25, 0.5), Vector2::new(0.5, 0.0)],
+            vel: vec![Vector2::new(1.0, -2.0), Vector2::new(0.5, 0.0)],
+            rho: vec![1001.0, 1000.0],
+            mass: vec![1.0; 2],
+            kind: vec![Kind::Fluid, Kind::Wall],
+            id: vec![0, 1],
+        };
+        let mut acc = vec![Vector2::new(0.0, 8.0), Vector2::new(3.0, 0.0)];
+        let (drho, rho_pred) = (vec![4.0, -4.0], vec![0.0; 2]);
+        let state = EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &rho_pred };
+        let ended = end_step(state, dt, rho0, false, &limits());
+        assert_eq!(p.vel, [Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.0)], "walls keep their velocity");
+        assert_eq!(acc, [Vector2::new(0.0, 8.0), Vector2::zeros()], "walls do not accelerate");
+        assert_eq!(p.rho, [1002.0, 1000.0], "a wall's density stays at rho0 or above");
+        let stats = divergence::verdict(&p, &bounds(), ended, 1, dt).unwrap();
+        assert_eq!((stats.v_max, stats.a_max, stats.rho_max, stats.density_deviation), (1.0, 8.0, 1002.0, 1002.0 / 1000.0 - 1.0));
+        let summed = vec![1050.0, 990.0];
+        let state = EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &summed };
+        let ended = end_step(state, dt, rho0, true, &limits());
+        assert_eq!(p.rho, summed, "a summed density is taken as it is");
+        assert!(!ended.flagged());
+        p.rho[0] = 1200.0;
+        let state = EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &rho_pred };
+        let ended = end_step(state, 0.0, rho0, false, &limits());
+        assert!(ended.flagged(), "the fluid's density left its window");
+        assert!(divergence::verdict(&p, &bounds(), ended, 2, dt).is_err());
     }
 
     #[test]

@@ -6,7 +6,7 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 
 use crate::config::{Config, DensityMethod};
-use crate::divergence::{self, Bounds, StepStats};
+use crate::divergence::{self, Bounds, Limits, StepStats};
 use crate::eos::Tait;
 use crate::error::SimError;
 use crate::forces::{Isa, ForceModel, Neighbor};
@@ -182,6 +182,12 @@ impl<const D: usize> Simulation<D> {
             if s.config.density_method == DensityMethod::Summation {
                 s.particles.rho.clone_from(&s.rho_pred);
             }
+            // Walls hold the fluid's reaction, which moves nothing.
+            for (a, k) in s.acc.iter_mut().zip(&s.particles.kind) {
+                if *k == Kind::Wall {
+                    *a = SVector::zeros();
+                }
+            }
             let bounds = s.bounds();
             s.last = divergence::check(&s.particles, &s.acc, &bounds, 0, 0.0)?;
             s.stats.max_density_deviation = s.last.density_deviation;
@@ -267,6 +273,13 @@ impl<const D: usize> Simulation<D> {
 
     /// Density (for summation), pressure and the rates at the predicted state.
     fn evaluate_rates(&mut self) {
+        self.prepare_records();
+        self.pair_rates();
+    }
+
+    /// The per-particle part of the force evaluation: the density, where it
+    /// is summed, the neighbour records and the rates set to the body force.
+    fn prepare_records(&mut self) {
         let p = &self.particles;
         if self.config.density_method == DensityMethod::Summation {
             density_summation(&self.model.kernel, &self.grid, &p.pos, &p.mass, &mut self.rho_pred);
@@ -277,10 +290,14 @@ impl<const D: usize> Simulation<D> {
                 }
             });
         }
-        self.model.neighbor_records(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records);
+        self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
         self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &self.records, &mut self.viscous_velocities);
+    }
+
+    /// The pair loop, from the records of `prepare_records`.
+    fn pair_rates(&mut self) {
         let visc_vel = if self.viscous_velocities.is_empty() { &self.vel_pred } else { &self.viscous_velocities };
-        self.model.rates(&self.grid, &self.stripes, &self.pairs, &p.kind, &self.records, visc_vel, &mut self.acc, &mut self.drho);
+        self.model.rates(&self.grid, &self.stripes, &self.pairs, &self.records, visc_vel, &mut self.acc, &mut self.drho);
     }
 
     /// The step the adaptive rule allows now (or the fixed one) [s].
@@ -304,42 +321,37 @@ impl<const D: usize> Simulation<D> {
 
     /// Take one step of length dt [s].
     fn step_by(&mut self, dt: f64) -> Result<(), SimError> {
-        let half = 0.5 * dt;
         let rho0 = self.config.rho0;
         let summation = self.config.density_method == DensityMethod::Summation;
-        {
-            let p = &mut self.particles;
-            let state = integrate::StepState {
-                pos: &mut p.pos,
-                vel: &mut p.vel,
-                rho: &mut p.rho,
-                kind: &p.kind,
-                acc: &self.acc,
-                drho: &self.drho,
-                vel_pred: &mut self.vel_pred,
-                rho_pred: &mut self.rho_pred,
-            };
-            integrate::begin_step(state, dt, rho0, summation, (&self.config.domain_lo, &self.config.domain_hi), &self.config.periodic);
-        }
-        // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
-        self.moved += dt * (self.last.v_max + half * self.last.a_max).max(self.wall_speed);
         let step = self.stats.n_steps + 1;
         let time = self.stats.time + dt;
         let bounds = self.bounds();
+        let limits = Limits::new(&bounds);
+        let p = &mut self.particles;
+        let state = integrate::StepState {
+            pos: &mut p.pos,
+            vel: &mut p.vel,
+            rho: &mut p.rho,
+            kind: &p.kind,
+            acc: &self.acc,
+            drho: &self.drho,
+            vel_pred: &mut self.vel_pred,
+            rho_pred: &mut self.rho_pred,
+        };
+        let drifted = integrate::begin_step(state, dt, rho0, summation, &limits, (&self.config.domain_lo, &self.config.domain_hi), &self.config.periodic);
         // Stop before sorting a particle outside the grid into a border cell.
-        divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
+        divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
+        // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
+        self.moved += dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed);
         if self.skin_used_up() {
             self.sort_by_cell();
         }
-        self.evaluate_rates();
+        self.prepare_records();
+        self.pair_rates();
         let p = &mut self.particles;
-        integrate::kick(&mut p.vel, &self.acc, &p.kind, half);
-        if summation {
-            p.rho.clone_from(&self.rho_pred);
-        } else {
-            integrate::kick_density(&mut p.rho, &self.drho, &p.kind, half, rho0);
-        }
-        self.last = divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
+        let state = integrate::EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut self.acc, drho: &self.drho, rho_pred: &self.rho_pred };
+        let ended = integrate::end_step(state, dt, rho0, summation, &limits);
+        self.last = divergence::verdict(&self.particles, &bounds, ended, step, time)?;
         if self.config.shifting > 0.0 {
             self.shift_particles(dt);
         }
