@@ -344,7 +344,8 @@ impl PySimulation {
         self.inner.next_dt()
     }
 
-    /// Run statistics: n_steps, n_neighbor_builds, time, dt_min, dt_max, max_density_deviation, wall_s.
+    /// Run statistics: n_steps, n_neighbor_builds, time, dt_min, dt_max, max_density_deviation, wall_s,
+    /// and phase_s, wall_s by phase of the step.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = self.inner.stats();
         let d = PyDict::new(py);
@@ -355,6 +356,11 @@ impl PySimulation {
         d.set_item("dt_max", s.dt_max)?;
         d.set_item("max_density_deviation", s.max_density_deviation)?;
         d.set_item("wall_s", s.wall_seconds)?;
+        let phases = PyDict::new(py);
+        for (name, seconds) in s.phases.named() {
+            phases.set_item(name, seconds)?;
+        }
+        d.set_item("phase_s", phases)?;
         Ok(d)
     }
 

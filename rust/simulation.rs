@@ -15,6 +15,7 @@ use crate::kernel::Kernel;
 use crate::neighbors::CellGrid;
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
+use crate::profile::{Lap, PhaseSeconds};
 use crate::shifting;
 use crate::stripes::StripePlan;
 use crate::summation::density_summation;
@@ -45,6 +46,8 @@ pub struct RunStats {
     pub max_density_deviation: f64,
     /// Wall-clock time spent stepping [s].
     pub wall_seconds: f64,
+    /// That time by phase of the step [s].
+    pub phases: PhaseSeconds,
 }
 
 pub struct Simulation<const D: usize> {
@@ -173,7 +176,7 @@ impl<const D: usize> Simulation<D> {
             scratch: ReorderScratch::default(),
             pool,
             last: StepStats::default(),
-            stats: RunStats { n_steps: 0, n_neighbor_builds: 0, time: 0.0, dt_min: f64::NAN, dt_max: f64::NAN, max_density_deviation: 0.0, wall_seconds: 0.0 },
+            stats: RunStats { n_steps: 0, n_neighbor_builds: 0, time: 0.0, dt_min: f64::NAN, dt_max: f64::NAN, max_density_deviation: 0.0, wall_seconds: 0.0, phases: PhaseSeconds::default() },
         };
         sim.in_pool(|s| {
             s.sort_by_cell();
@@ -327,6 +330,7 @@ impl<const D: usize> Simulation<D> {
         let time = self.stats.time + dt;
         let bounds = self.bounds();
         let limits = Limits::new(&bounds);
+        let mut clock = Lap::start();
         let p = &mut self.particles;
         let state = integrate::StepState {
             pos: &mut p.pos,
@@ -341,19 +345,25 @@ impl<const D: usize> Simulation<D> {
         let drifted = integrate::begin_step(state, dt, rho0, summation, &limits, (&self.config.domain_lo, &self.config.domain_hi), &self.config.periodic);
         // Stop before sorting a particle outside the grid into a border cell.
         divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
+        clock.charge(&mut self.stats.phases.begin);
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
         self.moved += dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed);
         if self.skin_used_up() {
             self.sort_by_cell();
+            clock.charge(&mut self.stats.phases.neighbors);
         }
         self.prepare_records();
+        clock.charge(&mut self.stats.phases.records);
         self.pair_rates();
+        clock.charge(&mut self.stats.phases.pairs);
         let p = &mut self.particles;
         let state = integrate::EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut self.acc, drho: &self.drho, rho_pred: &self.rho_pred };
         let ended = integrate::end_step(state, dt, rho0, summation, &limits);
         self.last = divergence::verdict(&self.particles, &bounds, ended, step, time)?;
+        clock.charge(&mut self.stats.phases.end);
         if self.config.shifting > 0.0 {
             self.shift_particles(dt);
+            clock.charge(&mut self.stats.phases.shifting);
         }
         let s = &mut self.stats;
         s.n_steps = step;
@@ -524,6 +534,22 @@ mod tests {
             assert!((x[1] - (x0[1] - drop)).abs() < 1e-9 * drop);
         }
         assert_eq!(sim.stats().time, 0.5);
+    }
+
+    /// The phases share out the stepping time: each was charged, none more
+    /// than the whole, and together no more than the whole.
+    #[test]
+    fn the_phases_account_for_the_stepping_time() {
+        let mut sim = stirred_layer_with(|c| c.shifting = 0.1);
+        sim.step(40).unwrap();
+        let stats = sim.stats();
+        assert!(stats.n_neighbor_builds > 1, "the run rebuilt its lists");
+        let phases = stats.phases.named();
+        for (name, seconds) in phases {
+            assert!(seconds > 0.0 && seconds < stats.wall_seconds, "{name}: {seconds} s of {} s", stats.wall_seconds);
+        }
+        let charged: f64 = phases.iter().map(|(_, s)| s).sum();
+        assert!(charged <= stats.wall_seconds && charged > 0.5 * stats.wall_seconds, "{charged} s of {} s", stats.wall_seconds);
     }
 
     /// A periodic layer over a wall whose columns of particles move at

@@ -68,6 +68,12 @@ def test_run_writes_frames_series_summary_and_front(dam_break_run):
     assert data["t_end"] == pytest.approx(T_END)
     assert 0 < data["dt_min"] <= data["dt_max"]
     assert data["particle_steps_per_s"] == pytest.approx(data["n_particles"] * data["n_steps"] / data["wall_s"])
+    # The profile shares out the step loop's time; the pair loop is its largest part.
+    phases = data["phase_s"]
+    assert set(phases) == {"begin", "neighbors", "records", "pairs", "end", "shifting"}
+    assert phases["shifting"] == 0.0, "the default dam break does not shift"
+    assert 0.5 * data["wall_s"] < sum(phases.values()) <= data["wall_s"]
+    assert max(phases, key=phases.get) == "pairs"
 
     with open(out / "front.csv") as f:
         rows = list(csv.DictReader(f))

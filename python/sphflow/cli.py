@@ -157,6 +157,9 @@ def _run(args: argparse.Namespace) -> int:
     rate = summary["particle_steps_per_s"]
     print(f"sphflow: {summary['n_steps']} steps to t = {summary['t_end']:.4g} s in {summary['wall_s']:.1f} s "
           f"({rate / 1e6:.2f} million particle-steps/s); max density deviation {summary['max_density_deviation']:.2%}", file=sys.stderr)
+    if summary["wall_s"] > 0:
+        shares = ", ".join(f"{name} {seconds / summary['wall_s']:.0%}" for name, seconds in summary["phase_s"].items() if seconds > 0)
+        print(f"sphflow: time by phase: {shares}", file=sys.stderr)
     if "front" in summary:
         f = summary["front"]
         print(f"sphflow: surge front vs Martin & Moyce (T <= {f['T_max']}): max deviation {f['shifted']['max_abs']:.1%} "

@@ -145,6 +145,7 @@ def _summary(scene: Scene, sim: Simulation, t_end: float, status: str, error: Op
         "t_end": stats["time"],
         "t_end_requested": t_end,
         "wall_s": wall_s,
+        "phase_s": stats["phase_s"],
         "elapsed_s": elapsed,
         "particle_steps_per_s": sim.n_particles * steps / wall_s if wall_s > 0 else None,
         "dt_min": stats["dt_min"],

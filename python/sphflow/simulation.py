@@ -147,5 +147,8 @@ class Simulation:
 
     def stats(self) -> dict[str, Any]:
         """n_steps, n_neighbor_builds (pair-list rebuilds, the first included), time [s],
-        dt_min [s], dt_max [s], max_density_deviation [-], wall_s [s]."""
+        dt_min [s], dt_max [s], max_density_deviation [-], wall_s [s], and phase_s: wall_s
+        by phase of the step [s] (begin: predictions, half kicks and drift; neighbors:
+        sort and pair lists; records: per-particle part of the force evaluation; pairs:
+        the pair loop; end: the closing half kicks; shifting)."""
         return self._sim.stats()
