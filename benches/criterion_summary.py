@@ -1,7 +1,7 @@
-"""Collect `cargo bench --bench core` results into benches/results/core.json,
-with a roofline estimate of the force pass.
+"""Collect `cargo bench` results (benches core and peak) into
+benches/results/core.json, with a roofline estimate of the force pass.
 
-    cargo bench --bench core && .venv/bin/python benches/criterion_summary.py
+    cargo bench --bench core && cargo bench --bench peak && .venv/bin/python benches/criterion_summary.py
 
 Reads criterion's target/criterion/*/*/new/{benchmark,estimates}.json. A
 "pair interaction" is an ordered neighbour pair (a, b), wall-wall excluded, as
@@ -9,12 +9,14 @@ Simulation::interaction_count counts them; the pass evaluates each unordered
 pair once and writes both particles. The roofline: flops per interaction
 (counted from forces.rs: about 59 per evaluated pair with the square root and
 the division counted as one each, so 29.5 per interaction; the candidate
-filter not counted) times the measured interactions/s, against the cores' peak
-(2 cores x an assumed 2.9 GHz, since this VM reports no clock, x 16
-double-precision flops per cycle with AVX2 FMA: about 93 GFlop/s; 4 per cycle
-with the SSE2 baseline the wheel is built for: 23 GFlop/s). The pair loop
-runs its AVX2 build where the CPU has it (without FMA, which would round
-differently from the baseline).
+filter not counted) times the measured interactions/s, against the cores'
+peak as benches/peak.rs measures it on both cores: AVX2 fused multiply-adds
+(the most the cores can do), and SSE2 multiplies and adds in equal numbers
+(the instructions the pair loop is made of: it runs its AVX2 build where the
+CPU has it, but without FMA, which would round differently from the
+baseline build). Measured rather than assumed: this project's machines
+report "AMD EPYC", family 23 model 1 (Zen 1), whose 128-bit units do half
+the AVX2 flops per cycle of a table's 16.
 
 A step rebuilds the pair list only once the skin may be used up, and the
 bench's settled state moves slowly, so its steps rebuild less often than a
@@ -35,12 +37,25 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 CRITERION = HERE.parent / "target" / "criterion"
 FLOPS_PER_PAIR = 29.5
-PEAK_AVX2_FMA = 2 * 2.9e9 * 16
-PEAK_SSE2 = 2 * 2.9e9 * 4
 REBUILD_INTERVAL = 10
 
 
+def measured_peaks() -> dict[str, float]:
+    """Flops/s of each benches/peak.rs row that was run: {"avx2_fma": ..., "sse2_mul_add": ...}."""
+    peaks = {}
+    for name in ("avx2_fma", "sse2_mul_add"):
+        folder = CRITERION / "peak" / name / "new"
+        if (folder / "benchmark.json").exists():
+            flops = json.loads((folder / "benchmark.json").read_text())["throughput"]["Elements"]
+            seconds = json.loads((folder / "estimates.json").read_text())["mean"]["point_estimate"] * 1e-9
+            peaks[name] = flops / seconds
+    return peaks
+
+
 def main() -> int:
+    peaks = measured_peaks()
+    if not peaks:
+        print("criterion_summary: no peak measured (run `cargo bench --bench peak`): the roofline is left out")
     rows = []
     for bench in sorted(CRITERION.glob("[23]d_*/*/new/benchmark.json")):
         meta = json.loads(bench.read_text())
@@ -53,8 +68,8 @@ def main() -> int:
             flops = FLOPS_PER_PAIR * row["per_second"]
             row["pair_interactions_per_s"] = row["per_second"]
             row["gflops_estimate"] = flops / 1e9
-            row["fraction_of_avx2_peak"] = flops / PEAK_AVX2_FMA
-            row["fraction_of_sse2_peak"] = flops / PEAK_SSE2
+            for name, peak in peaks.items():
+                row[f"fraction_of_{name}_peak"] = flops / peak
         if "/step/" in meta["full_id"] and elements:
             row["particle_steps_per_s"] = row["per_second"]
         rows.append(row)
@@ -76,13 +91,17 @@ def main() -> int:
         "machine": {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count()},
         "date": time.strftime("%Y-%m-%d"),
         "rebuild_interval_steps": REBUILD_INTERVAL,
-        "roofline": {"flops_per_interaction": FLOPS_PER_PAIR, "assumed_clock_hz": 2.9e9, "peak_avx2_fma_flops": PEAK_AVX2_FMA, "peak_sse2_flops": PEAK_SSE2},
+        "roofline": {"flops_per_interaction": FLOPS_PER_PAIR, "measured_peak_flops": peaks,
+                     "peak_source": "benches/peak.rs, both cores: independent chains of AVX2 FMA, and of SSE2 multiplies and adds"},
         "benchmarks": rows,
     }
     (HERE / "results").mkdir(exist_ok=True)
     (HERE / "results" / "core.json").write_text(json.dumps(out, indent=2) + "\n")
     for r in rows:
-        extra = f", {r['gflops_estimate']:.2f} GFlop/s ({r['fraction_of_avx2_peak']:.1%} of the AVX2 peak)" if "gflops_estimate" in r else ""
+        extra = ""
+        if "gflops_estimate" in r:
+            shares = ", ".join(f"{r[f'fraction_of_{name}_peak']:.1%} of the {name} peak" for name in peaks)
+            extra = f", {r['gflops_estimate']:.2f} GFlop/s ({shares})"
         rate = f"{r['per_second'] / 1e6:.1f} M/s" if r["per_second"] else ""
         key = f"particle_steps_per_s_with_a_build_every_{REBUILD_INTERVAL}_steps"
         if key in r:
