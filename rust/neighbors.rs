@@ -2,8 +2,11 @@
 //!
 //! Cells are at least `reach` wide, so every point within reach of a
 //! particle lies in the 3^D cells around its own. Particles are sorted by cell
-//! (x fastest), and the caller reorders its arrays with the permutation; then
-//! the three cells of a row are one contiguous index range. A pair is a
+//! (the grid's axis 0 fastest), and the caller reorders its arrays with the
+//! permutation; then the three cells of a row are one contiguous index range.
+//! The grid's axes are the domain's, reordered so that a chosen one is the
+//! slowest (`CellGrid::with_slowest_axis`); below, "x" is the grid's fastest
+//! axis and "the last axis" its slowest. A pair is a
 //! neighbour pair when r < radius (strictly: the kernels vanish at the support).
 //!
 //! The grid may be queried after the particles moved: a query of radius
@@ -36,6 +39,10 @@ pub struct CellGrid<const D: usize> {
     lengths: SVector<f64, D>,
     /// Half the period on periodic axes, infinity on the others [m].
     half_period: SVector<f64, D>,
+    /// The grid's axes, fastest first: grid axis g is the domain's axis
+    /// axes[g]. cell_size, dims and periodic are in grid order; lo, lengths
+    /// and half_period in the domain's.
+    axes: [usize; D],
     cell_size: SVector<f64, D>,
     dims: [usize; D],
     periodic: [bool; D],
@@ -50,23 +57,31 @@ pub struct CellGrid<const D: usize> {
 impl<const D: usize> CellGrid<D> {
     /// A grid over the box [lo, hi) with cells at least `reach` wide.
     /// Periodic axes get exactly the number of cells that tile the period.
-    pub fn new(
-        lo: SVector<f64, D>,
-        hi: SVector<f64, D>,
-        reach: f64,
-        periodic: [bool; D],
-    ) -> Result<CellGrid<D>, SimError> {
+    /// The last axis is the slowest of the sorted order.
+    pub fn new(lo: SVector<f64, D>, hi: SVector<f64, D>, reach: f64, periodic: [bool; D]) -> Result<CellGrid<D>, SimError> {
+        CellGrid::with_slowest_axis(lo, hi, reach, periodic, D - 1)
+    }
+
+    /// `new`, with axis `slowest` of the domain the slowest of the sorted
+    /// order: the axis the planes of `plane_range` are stacked along, and
+    /// so the axis `StripePlan` cuts the particles along.
+    pub fn with_slowest_axis(lo: SVector<f64, D>, hi: SVector<f64, D>, reach: f64, periodic: [bool; D], slowest: usize) -> Result<CellGrid<D>, SimError> {
+        assert!(slowest < D);
+        let mut axes = [0usize; D];
+        for (g, axis) in (0..D).filter(|&d| d != slowest).chain(std::iter::once(slowest)).enumerate() {
+            axes[g] = axis;
+        }
         let lengths = hi - lo;
         let mut dims = [0usize; D];
         let mut cell_size = SVector::<f64, D>::zeros();
         let mut n_cells = 1usize;
-        for d in 0..D {
+        for (g, &d) in axes.iter().enumerate() {
             let n = (lengths[d] / reach).floor().max(1.0);
             if n > MAX_CELLS as f64 {
                 return Err(SimError::invalid("domain", "the domain is too large for the cell grid; shrink it around the particles"));
             }
-            dims[d] = n as usize;
-            if periodic[d] && dims[d] < 3 {
+            dims[g] = n as usize;
+            if periodic[d] && dims[g] < 3 {
                 return Err(SimError::invalid(
                     "periodic",
                     &format!(
@@ -75,8 +90,8 @@ impl<const D: usize> CellGrid<D> {
                     ),
                 ));
             }
-            cell_size[d] = lengths[d] / n;
-            n_cells = n_cells.saturating_mul(dims[d]);
+            cell_size[g] = lengths[d] / n;
+            n_cells = n_cells.saturating_mul(dims[g]);
         }
         if n_cells > MAX_CELLS {
             return Err(SimError::invalid("domain", "the domain is too large for the cell grid; shrink it around the particles"));
@@ -86,9 +101,10 @@ impl<const D: usize> CellGrid<D> {
             lo,
             lengths,
             half_period,
+            axes,
             cell_size,
             dims,
-            periodic,
+            periodic: axes.map(|d| periodic[d]),
             cell_start: vec![0; n_cells + 1],
             cell_of: Vec::new(),
             home: Vec::new(),
@@ -103,12 +119,12 @@ impl<const D: usize> CellGrid<D> {
     #[inline]
     fn coords(&self, x: &SVector<f64, D>) -> [usize; D] {
         let mut c = [0usize; D];
-        for d in 0..D {
+        for (g, &d) in self.axes.iter().enumerate() {
             // The saturating cast truncates, which is floor for f >= 0 and
             // maps f < 0 (and NaN) to 0, as the clamp wants; floor() would be
             // a libm call on the generic x86-64 target.
-            let f = (x[d] - self.lo[d]) / self.cell_size[d];
-            c[d] = (f as usize).min(self.dims[d] - 1);
+            let f = (x[d] - self.lo[d]) / self.cell_size[g];
+            c[g] = (f as usize).min(self.dims[g] - 1);
         }
         c
     }
@@ -342,14 +358,14 @@ impl<const D: usize> CellGrid<D> {
         }
     }
 
-    /// The particles of planes [first, last) of the last axis, a contiguous
-    /// range of the sorted order (x fastest, the last axis slowest).
+    /// The particles of planes [first, last) along the slowest axis, a
+    /// contiguous range of the sorted order.
     pub fn plane_range(&self, first: usize, last: usize) -> std::ops::Range<usize> {
         let per_plane = self.n_cells() / self.dims[D - 1];
         self.cell_start[first * per_plane] as usize..self.cell_start[last * per_plane] as usize
     }
 
-    /// Number of cell planes along the last axis, and whether it is periodic.
+    /// Number of cell planes along the slowest axis, and whether it is periodic.
     pub fn planes(&self) -> (usize, bool) {
         (self.dims[D - 1], self.periodic[D - 1])
     }
@@ -528,8 +544,8 @@ mod tests {
     }
 
     /// The pairs of the half stencils, in input indices, duplicates kept.
-    fn forward_pairs<const D: usize>(x: &[SVector<f64, D>], support: f64, hi: SVector<f64, D>, periodic: [bool; D]) -> Vec<(u32, u32)> {
-        let mut grid = CellGrid::new(SVector::zeros(), hi, support, periodic).unwrap();
+    fn forward_pairs<const D: usize>(x: &[SVector<f64, D>], support: f64, hi: SVector<f64, D>, periodic: [bool; D], slowest: usize) -> Vec<(u32, u32)> {
+        let mut grid = CellGrid::with_slowest_axis(SVector::zeros(), hi, support, periodic, slowest).unwrap();
         let mut order = Vec::new();
         grid.sort(x, &mut order);
         let sorted: Vec<SVector<f64, D>> = order.iter().map(|&i| x[i as usize]).collect();
@@ -549,14 +565,19 @@ mod tests {
         let mut rng = Lcg(5);
         let x: Vec<Vector2<f64>> = (0..1500).map(|_| Vector2::new(rng.uniform() * 3.0, rng.uniform() * 2.0)).collect();
         let hi = Vector2::new(3.0, 2.0);
-        assert_eq!(forward_pairs(&x, 0.25, hi, [false, false]), brute_force(&x, 0.25, None));
-        assert_eq!(forward_pairs(&x, 0.25, hi, [true, true]), brute_force(&x, 0.25, Some(hi)));
         // Exactly three cells along the periodic axes: the rows before and after are distinct.
         let l = SVector::<f64, 3>::new(0.9, 1.0, 0.93);
         let y: Vec<SVector<f64, 3>> =
             (0..600).map(|_| SVector::<f64, 3>::new(rng.uniform() * l[0], rng.uniform() * l[1], rng.uniform() * l[2])).collect();
-        assert_eq!(forward_pairs(&y, 0.3, l, [true, false, true]), brute_force_mixed(&y, 0.3, l, [true, false, true]));
-        assert_eq!(forward_pairs(&y, 0.3, l, [false, false, false]), brute_force(&y, 0.3, None));
+        for slowest in 0..2 {
+            assert_eq!(forward_pairs(&x, 0.25, hi, [false, false], slowest), brute_force(&x, 0.25, None), "slowest axis {slowest}");
+            assert_eq!(forward_pairs(&x, 0.25, hi, [true, true], slowest), brute_force(&x, 0.25, Some(hi)), "slowest axis {slowest}");
+            assert_eq!(forward_pairs(&x, 0.25, hi, [true, false], slowest), brute_force_mixed(&x, 0.25, hi, [true, false]), "slowest axis {slowest}");
+        }
+        for slowest in 0..3 {
+            assert_eq!(forward_pairs(&y, 0.3, l, [true, false, true], slowest), brute_force_mixed(&y, 0.3, l, [true, false, true]), "slowest axis {slowest}");
+            assert_eq!(forward_pairs(&y, 0.3, l, [false, false, false], slowest), brute_force(&y, 0.3, None), "slowest axis {slowest}");
+        }
     }
 
     fn brute_force_mixed<const D: usize>(x: &[SVector<f64, D>], support: f64, l: SVector<f64, D>, periodic: [bool; D]) -> Vec<(u32, u32)> {

@@ -1,8 +1,8 @@
 //! A thread-count-independent schedule for pair loops that write to both
 //! particles of a pair (each pair evaluated once, Newton's third law).
 //!
-//! The particles, sorted by cell with the last axis slowest, are cut into
-//! stripes of whole cell planes along the last axis. A particle's half
+//! The particles, sorted by cell, are cut into stripes of whole cell planes
+//! along the slowest axis of the cell order (`CellGrid::with_slowest_axis`). A particle's half
 //! stencil (`CellGrid::for_each_forward_neighbor`) reaches its own plane and the next,
 //! so a stripe writes only to itself and the first plane after it. Stripes
 //! of even index never write to each other, nor do those of odd index: the
@@ -10,7 +10,7 @@
 //! domain, so that no atomics or per-thread copies are needed). Each stripe runs
 //! sequentially, so every particle receives its contributions in an order
 //! fixed by the geometry: the result is bitwise the same on any number of
-//! threads. With a periodic last axis the last stripe writes the first plane
+//! threads. With a periodic slowest axis the last stripe writes the first plane
 //! too; it runs alone, after the others.
 
 use rayon::prelude::*;
@@ -38,7 +38,7 @@ pub struct Stripe {
 #[derive(Clone, Debug, Default)]
 pub struct StripePlan {
     stripes: Vec<Stripe>,
-    /// The last stripe also writes the first plane (periodic last axis).
+    /// The last stripe also writes the first plane (periodic slowest axis).
     wraps: bool,
 }
 
@@ -100,8 +100,8 @@ mod tests {
     use super::*;
     use nalgebra::Vector2;
 
-    fn grid_with(points: &[Vector2<f64>], periodic: [bool; 2]) -> (CellGrid<2>, Vec<Vector2<f64>>) {
-        let mut grid = CellGrid::new(Vector2::zeros(), Vector2::new(2.0, 4.0), 0.1, periodic).unwrap();
+    fn grid_with(points: &[Vector2<f64>], periodic: [bool; 2], slowest: usize) -> (CellGrid<2>, Vec<Vector2<f64>>) {
+        let mut grid = CellGrid::with_slowest_axis(Vector2::zeros(), Vector2::new(2.0, 4.0), 0.1, periodic, slowest).unwrap();
         let mut order = Vec::new();
         grid.sort(points, &mut order);
         (grid, order.iter().map(|&i| points[i as usize]).collect())
@@ -121,7 +121,13 @@ mod tests {
 
     #[test]
     fn stripes_tile_the_particles_and_write_one_plane_ahead() {
-        let (grid, sorted) = grid_with(&lattice(60), [false, false]);
+        for slowest in 0..2 {
+            stripes_tile_along(slowest);
+        }
+    }
+
+    fn stripes_tile_along(slowest: usize) {
+        let (grid, sorted) = grid_with(&lattice(60), [false, false], slowest);
         let mut plan = StripePlan::default();
         plan.build(&grid, &vec![Kind::Fluid; sorted.len()]);
         let stripes = plan.stripes();
@@ -142,7 +148,13 @@ mod tests {
 
     #[test]
     fn every_pair_is_written_once_from_each_side_on_a_periodic_grid() {
-        let (grid, sorted) = grid_with(&lattice(40), [true, true]);
+        for slowest in 0..2 {
+            every_pair_once_along(slowest);
+        }
+    }
+
+    fn every_pair_once_along(slowest: usize) {
+        let (grid, sorted) = grid_with(&lattice(40), [true, true], slowest);
         let mut plan = StripePlan::default();
         plan.build(&grid, &vec![Kind::Fluid; sorted.len()]);
         let n = sorted.len();
