@@ -78,7 +78,7 @@ SPHFLOW_DRIVER = textwrap.dedent("""
     t, x, T, Z = probe.series()
     summary["front_series"] = {"T": T.tolist(), "Z": Z.tolist()}
     print("SUMMARY " + json.dumps({k: summary[k] for k in ("status", "error", "n_particles", "n_fluid", "n_wall", "n_steps", "t_end",
-                                                           "wall_s", "particle_steps_per_s", "front", "front_series")}, default=str))
+                                                           "wall_s", "phase_s", "particle_steps_per_s", "front", "front_series")}, default=str))
 """)
 
 
@@ -167,6 +167,8 @@ def run_sphflow(dx: float, t_end: float, threads: int, tag: str) -> dict:
         "n_fluid": s["n_fluid"], "n_wall": s["n_wall"], "n_particles": s["n_particles"], "n_steps": s["n_steps"], "t_end": s["t_end"],
         "loop_wall_s": s["wall_s"], "process_wall_s": stats["elapsed_s"], "particle_steps_per_s": s["particle_steps_per_s"],
         "max_rss_mib": stats["max_rss_mib"], "front": s["front"], "front_T": s["front_series"]["T"], "front_Z": s["front_series"]["Z"],
+        # Where the step loop's time went (summary.json's phase_s), per particle-step.
+        "phase_ns_per_particle_step": {name: seconds / (s["n_particles"] * s["n_steps"]) * 1e9 for name, seconds in s["phase_s"].items()},
     }
 
 
@@ -270,6 +272,8 @@ def main() -> int:
         print(f"peers: {r['code']}: {r['n_particles']} particles, {r['n_steps']} steps, {r['loop_wall_s']:.2f} s, "
               f"{(r['particle_steps_per_s'] or 0) / 1e6:.2f} M particle-steps/s, {r['max_rss_mib']:.0f} MiB, "
               f"front max dev (shifted) {r['front']['shifted']['max_abs']:.1%}, status {r['status']}")
+    profile = ", ".join(f"{name} {ns:.1f}" for name, ns in sph["phase_ns_per_particle_step"].items())
+    print(f"peers: sphflow's step by phase, ns per particle-step: {profile}")
     if "sphflow_long" in results:
         print(f"peers: to {args.long} s: sphflow {results['sphflow_long']['status']}, PySPH {results['pysph_long']['status']}")
     return 0
