@@ -29,10 +29,10 @@ REBUILD_INTERVAL steps: the rate of the 2D dam break at PySPH's spacing to
 from __future__ import annotations
 
 import json
-import os
-import platform
 import time
 from pathlib import Path
+
+from machine import describe
 
 HERE = Path(__file__).resolve().parent
 CRITERION = HERE.parent / "target" / "criterion"
@@ -41,9 +41,10 @@ REBUILD_INTERVAL = 10
 
 
 def measured_peaks() -> dict[str, float]:
-    """Flops/s of each benches/peak.rs row that was run: {"avx2_fma": ..., "sse2_mul_add": ...}."""
+    """Rates of the benches/peak.rs rows that were run: flops/s of "avx2_fma" and
+    "sse2_mul_add", cycles/s of "clock_one_core"."""
     peaks = {}
-    for name in ("avx2_fma", "sse2_mul_add"):
+    for name in ("avx2_fma", "sse2_mul_add", "clock_one_core"):
         folder = CRITERION / "peak" / name / "new"
         if (folder / "benchmark.json").exists():
             flops = json.loads((folder / "benchmark.json").read_text())["throughput"]["Elements"]
@@ -54,6 +55,7 @@ def measured_peaks() -> dict[str, float]:
 
 def main() -> int:
     peaks = measured_peaks()
+    clock_hz = peaks.pop("clock_one_core", None)
     if not peaks:
         print("criterion_summary: no peak measured (run `cargo bench --bench peak`): the roofline is left out")
     rows = []
@@ -88,10 +90,10 @@ def main() -> int:
         r[f"seconds_with_a_build_every_{REBUILD_INTERVAL}_steps"] = amortised
         r[f"particle_steps_per_s_with_a_build_every_{REBUILD_INTERVAL}_steps"] = r["elements"] / amortised
     out = {
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count()},
+        "machine": describe(),
         "date": time.strftime("%Y-%m-%d"),
         "rebuild_interval_steps": REBUILD_INTERVAL,
-        "roofline": {"flops_per_interaction": FLOPS_PER_PAIR, "measured_peak_flops": peaks,
+        "roofline": {"flops_per_interaction": FLOPS_PER_PAIR, "measured_peak_flops": peaks, "measured_clock_hz": clock_hz,
                      "peak_source": "benches/peak.rs, both cores: independent chains of AVX2 FMA, and of SSE2 multiplies and adds"},
         "benchmarks": rows,
     }
@@ -108,6 +110,9 @@ def main() -> int:
             extra = (f" ({r['neighbor_builds_per_step_measured']:.2f} builds per step); with a build every {REBUILD_INTERVAL} steps "
                      f"{r[f'seconds_with_a_build_every_{REBUILD_INTERVAL}_steps'] * 1e3:.3f} ms, {r[key] / 1e6:.1f} M/s")
         print(f"{r['id']:<28} {r['seconds'] * 1e3:9.3f} ms  {rate}{extra}")
+    if peaks:
+        clock = f"clock {clock_hz / 1e9:.2f} GHz; " if clock_hz else ""
+        print(f"machine: {clock}peaks on all cores: " + ", ".join(f"{name} {flops / 1e9:.1f} GFlop/s" for name, flops in peaks.items()))
     return 0
 
 

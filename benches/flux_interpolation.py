@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import resource
 import time
 from pathlib import Path
@@ -31,6 +29,8 @@ import sphflow
 from sphflow import surface
 from sphflow.flux import ControlVolume, field_columns
 from sphflow.interpolation import KernelInterpolator, ParticleState
+
+from machine import describe
 
 RESULTS = Path(__file__).resolve().parent / "results" / "flux_interpolation.json"
 
@@ -54,16 +54,6 @@ def fibonacci_sphere(count: int, center: float = 0.5, radius: float = 0.3) -> np
     phi = np.pi * (1 + 5**0.5) * k
     r = np.sqrt(1 - z * z)
     return center + radius * np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def main() -> None:
@@ -120,8 +110,7 @@ def main() -> None:
         "measure": {"quadrature_points": len(cv.quadrature), "seconds": measure_s, "includes": "kd-tree, interpolation, "
                     "integrals, containment of every particle (trimesh, embree)", "divergence_theorem_relative_error": divergence_error},
         "peak_rss_mb": peak_mb,
-        "machine": {"platform": platform.platform(), "cpu": cpu_model(), "cpus": os.cpu_count(), "python": platform.python_version(),
-                    "numpy": np.__version__, "scipy": scipy.__version__, "sphflow": sphflow.__version__},
+        "machine": {**describe(), "numpy": np.__version__, "scipy": scipy.__version__, "sphflow": sphflow.__version__},
         "notes": "scipy's sparse_distance_matrix is single-threaded; the kernel runs in the Rust core. "
                  "The machine's 2 cores may be shared with other work while this runs.",
     }

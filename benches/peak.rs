@@ -7,7 +7,8 @@
 //! the pair loop is built from (it avoids FMA so that every build gives the
 //! same bits). A CPU that splits 256-bit operations into two 128-bit halves
 //! (AMD Zen 1) shows its true width here, which a table of flops per cycle
-//! would not. Throughput is in flops.
+//! would not. Throughput is in flops, and for `clock_one_core` in cycles
+//! (a chain of dependent integer adds).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -25,6 +26,20 @@ mod kernels {
     pub const FMA_FLOPS: u64 = (CHAINS * ROUNDS * 8) as u64;
     /// Flops of one call of `mul_add_chains`: 2 lanes x 1 flop per chain and round.
     pub const MUL_ADD_FLOPS: u64 = (CHAINS * ROUNDS * 2) as u64;
+
+    /// Adds of one call of `add_chain`, each waiting for the last: one per
+    /// clock cycle, so its rate is the core's clock (this VM reports only
+    /// the nominal one).
+    pub const ADDS: u64 = (ROUNDS * 4) as u64;
+
+    pub fn add_chain(seed: u64) -> u64 {
+        let mut x = seed;
+        for _ in 0..ROUNDS {
+            // SAFETY: register arithmetic only.
+            unsafe { std::arch::asm!("add {0}, 1", "add {0}, 1", "add {0}, 1", "add {0}, 1", inout(reg) x, options(nomem, nostack)) };
+        }
+        x
+    }
 
     /// # Safety
     /// The CPU must have AVX2 and FMA.
@@ -77,6 +92,9 @@ fn benches(c: &mut Criterion) {
     let threads = rayon::current_num_threads() as u64;
     let mut group = c.benchmark_group("peak");
     group.sample_size(10);
+    // One core: the clock with the other idle (criterion_summary reads it as Hz).
+    group.throughput(Throughput::Elements(kernels::ADDS));
+    group.bench_function("clock_one_core", |b| b.iter(|| kernels::add_chain(std::hint::black_box(1))));
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         group.throughput(Throughput::Elements(kernels::FMA_FLOPS * threads));
         // SAFETY: AVX2 and FMA were detected just above.

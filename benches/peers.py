@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -33,6 +32,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from machine import describe
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -240,8 +241,7 @@ def main() -> int:
     print(f"peers: sphflow dam_break, dx = {args.dx}, t = {args.t_end} s ...", flush=True)
     sph = run_sphflow(args.dx, args.t_end, args.threads, tag)
     results = {
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count(),
-                    "python": platform.python_version()},
+        "machine": describe(),
         "date": time.strftime("%Y-%m-%d"),
         "case": "2D dam break: 1 m x 2 m column in a 4 m x 4 m tank (PySPH's dam_break_2d geometry)",
         "pysph": pysph, "sphflow": sph,

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import subprocess
 import sys
 import textwrap
 import time
 from pathlib import Path
+
+from machine import describe
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -91,7 +91,7 @@ def main() -> int:
     costs = [r["threads_2"]["ns_per_particle_step"] for r in rows]
     median = sorted(costs)[len(costs) // 2]
     summary = {
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count()},
+        "machine": describe(),
         "date": time.strftime("%Y-%m-%d"),
         "case": "2D dam break (1 m x 2 m column, 4 m x 4 m tank), spacing chosen for each size",
         "rows": rows,

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from machine import describe
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -130,7 +130,7 @@ def main() -> int:
             results["dam_break"]["PySPH WCSPH"].append(point)
             print(f"speed_accuracy: dam break PySPH, dx = {dx}: error {point['error']}, {point['wall_s']} s ({point['status']})", flush=True)
 
-    results["machine"] = {"platform": platform.platform(), "processor": platform.processor() or "unknown", "cpus": os.cpu_count()}
+    results["machine"] = describe()
     results["date"] = time.strftime("%Y-%m-%d")
     results["threads"] = 2
     RESULTS.mkdir(exist_ok=True)
