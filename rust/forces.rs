@@ -101,8 +101,9 @@ impl<const D: usize> ForceModel<D> {
     /// The neighbour records of every particle at the state (pos, vel, rho),
     /// with the equation of state and the divisions done once per particle;
     /// and the rates set to what `rates` adds the pair terms to: gravity on
-    /// the fluid, zero density rate. One pass for both: at 3 600 particles
-    /// a fork-join costs about as much as the work of a light pass.
+    /// the fluid, zero density rate. One pass for both, which saves a write
+    /// and a read of the rates (1.3% of a step at 10^6 particles, nothing
+    /// measurable at 3 400: these light passes are bound by memory traffic).
     #[allow(clippy::too_many_arguments)]
     pub fn prepare(
         &self,
