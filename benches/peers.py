@@ -11,7 +11,9 @@ runs, one after the other on the same machine:
    the mass, so the module's ``dx``, ``h = 1.3 dx`` and ``m = 1000 dx^2`` are set
    before its application runs; what it really ran is read back from its output.
 2. sphflow's dam break on the same geometry (1 m x 2 m column, 4 m x 4 m tank),
-   spacing and end time, with the same number of threads.
+   spacing and end time, with the same number of threads: with its default
+   h = 1.5 dx, and again with PySPH's h = 1.3 dx (fewer neighbours per
+   particle, so the two codes do the same work per particle-step).
 3. both to t = 2.5 s at the same spacing (PySPH's default run crashes near 0.94 s).
 
 For each: particle count, steps, wall time of the step loop, particle-steps/s,
@@ -68,8 +70,8 @@ SPHFLOW_DRIVER = textwrap.dedent("""
     import sphflow
     from sphflow.front import SurgeFrontProbe
     from sphflow.scenarios import dam_break
-    dx, t_end, threads, out = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-    scene = dam_break(dx=dx, width=1.0, height=2.0, tank_length=4.0, tank_height=4.0)
+    dx, t_end, threads, out, h_over_dx = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4], float(sys.argv[5])
+    scene = dam_break(dx=dx, width=1.0, height=2.0, tank_length=4.0, tank_height=4.0, h_over_dx=h_over_dx)
     probe = SurgeFrontProbe(scene)
     try:
         summary = sphflow.run(scene, out, t_end, n_frames=20, samples_per_frame=20, threads=threads, progress=False,
@@ -155,16 +157,17 @@ def run_pysph(python: Path, dx: float, t_end: float, threads: int, tag: str) -> 
     }
 
 
-def run_sphflow(dx: float, t_end: float, threads: int, tag: str) -> dict:
+def run_sphflow(dx: float, t_end: float, threads: int, tag: str, h_over_dx: float = 1.5) -> dict:
     out = PEERS / f"sphflow_{tag}"
     driver = PEERS / "sphflow_driver.py"
     PEERS.mkdir(parents=True, exist_ok=True)
     driver.write_text(SPHFLOW_DRIVER)
-    stats, output = measured([sys.executable, str(driver), str(dx), str(t_end), str(threads), str(out)], log=PEERS / f"sphflow_{tag}.log")
+    command = [sys.executable, str(driver), str(dx), str(t_end), str(threads), str(out), str(h_over_dx)]
+    stats, output = measured(command, log=PEERS / f"sphflow_{tag}.log")
     line = [l for l in output.splitlines() if l.startswith("SUMMARY ")][-1]
     s = json.loads(line[len("SUMMARY "):])
     return {
-        "code": f"sphflow (dam_break, {threads} threads)", "status": s["status"], "error": s["error"], "dx": dx, "h": 1.5 * dx,
+        "code": f"sphflow (dam_break, {threads} threads)", "status": s["status"], "error": s["error"], "dx": dx, "h": h_over_dx * dx,
         "n_fluid": s["n_fluid"], "n_wall": s["n_wall"], "n_particles": s["n_particles"], "n_steps": s["n_steps"], "t_end": s["t_end"],
         "loop_wall_s": s["wall_s"], "process_wall_s": stats["elapsed_s"], "particle_steps_per_s": s["particle_steps_per_s"],
         "max_rss_mib": stats["max_rss_mib"], "front": s["front"], "front_T": s["front_series"]["T"], "front_Z": s["front_series"]["Z"],
@@ -240,6 +243,8 @@ def main() -> int:
     pysph["front"] = pysph_front_deviation(pysph)
     print(f"peers: sphflow dam_break, dx = {args.dx}, t = {args.t_end} s ...", flush=True)
     sph = run_sphflow(args.dx, args.t_end, args.threads, tag)
+    print("peers: sphflow dam_break at PySPH's h = 1.3 dx ...", flush=True)
+    same_h = run_sphflow(args.dx, args.t_end, args.threads, f"{tag}_h1.3", h_over_dx=1.3)
     results = {
         "machine": describe(),
         "date": time.strftime("%Y-%m-%d"),
@@ -247,6 +252,10 @@ def main() -> int:
         "pysph": pysph, "sphflow": sph,
         "speedup_particle_steps_per_s": sph["particle_steps_per_s"] / pysph["particle_steps_per_s"] if pysph["particle_steps_per_s"] else None,
         "speedup_wall_time": pysph["loop_wall_s"] / sph["loop_wall_s"],
+        # The same run with PySPH's smoothing length: the same dx and h in both codes.
+        "sphflow_at_pysph_h": {k: same_h[k] for k in ("status", "h", "n_particles", "n_steps", "loop_wall_s", "particle_steps_per_s", "front")},
+        "speedup_at_pysph_h_particle_steps_per_s": same_h["particle_steps_per_s"] / pysph["particle_steps_per_s"] if pysph["particle_steps_per_s"] else None,
+        "speedup_at_pysph_h_wall_time": pysph["loop_wall_s"] / same_h["loop_wall_s"],
         "notes": [
             "PySPH's predictor-corrector evaluates the forces twice per step; sphflow's leapfrog once. Particle-steps/s counts steps.",
             "loop_wall_s: PySPH's cpu_time from its .info file (its solver loop); sphflow's wall time inside its step loop.",
@@ -266,12 +275,16 @@ def main() -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "peers.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
     chart(results, RESULTS / "peers.png")
-    print(json.dumps({k: results[k] for k in ("speedup_particle_steps_per_s", "speedup_wall_time")}, indent=2))
+    print(json.dumps({k: results[k] for k in ("speedup_particle_steps_per_s", "speedup_wall_time", "speedup_at_pysph_h_particle_steps_per_s",
+                                              "speedup_at_pysph_h_wall_time")}, indent=2))
     for name in ("pysph", "sphflow"):
         r = results[name]
         print(f"peers: {r['code']}: {r['n_particles']} particles, {r['n_steps']} steps, {r['loop_wall_s']:.2f} s, "
               f"{(r['particle_steps_per_s'] or 0) / 1e6:.2f} M particle-steps/s, {r['max_rss_mib']:.0f} MiB, "
               f"front max dev (shifted) {r['front']['shifted']['max_abs']:.1%}, status {r['status']}")
+    same_h = results["sphflow_at_pysph_h"]
+    print(f"peers: sphflow at PySPH's h = {same_h['h']:.3g} m: {same_h['n_steps']} steps, {same_h['loop_wall_s']:.2f} s, "
+          f"{same_h['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, front max dev (shifted) {same_h['front']['shifted']['max_abs']:.1%}")
     profile = ", ".join(f"{name} {ns:.1f}" for name, ns in sph["phase_ns_per_particle_step"].items())
     print(f"peers: sphflow's step by phase, ns per particle-step: {profile}")
     if "sphflow_long" in results:
