@@ -47,9 +47,9 @@ def measured_peaks() -> dict[str, float]:
     for name in ("avx2_fma", "sse2_mul_add", "clock_one_core"):
         folder = CRITERION / "peak" / name / "new"
         if (folder / "benchmark.json").exists():
-            flops = json.loads((folder / "benchmark.json").read_text())["throughput"]["Elements"]
+            elements = json.loads((folder / "benchmark.json").read_text())["throughput"]["Elements"]
             seconds = json.loads((folder / "estimates.json").read_text())["mean"]["point_estimate"] * 1e-9
-            peaks[name] = flops / seconds
+            peaks[name] = elements / seconds
     return peaks
 
 
