@@ -55,6 +55,50 @@ impl Named for DensityDiffusion {
     }
 }
 
+/// How wall particles get their density.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WallModel {
+    /// Dynamic boundary particles (Crespo et al. 2007, CMC 5:173): the
+    /// continuity equation, like the fluid's. Keeps the fluid about 1.3 dx off the wall.
+    Dbc,
+    /// Modified DBC (English et al. 2022, Comp. Part. Mech. 9:1): the density
+    /// of the fluid at the ghost node x + 2 normal, by a first-order corrected
+    /// interpolation, extrapolated back to the wall particle (`mdbc`).
+    Mdbc,
+}
+
+impl Named for WallModel {
+    const ALL: &'static [WallModel] = &[WallModel::Dbc, WallModel::Mdbc];
+    const NAMES: &'static [&'static str] = &["dbc", "mdbc"];
+    fn name(self) -> &'static str {
+        match self {
+            WallModel::Dbc => "dbc",
+            WallModel::Mdbc => "mdbc",
+        }
+    }
+}
+
+/// The pressure term of the momentum equation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PressureScheme {
+    /// -sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad_a W_ab (Monaghan 1992).
+    Symmetric,
+    /// -2 sum_b m_b P*/(rho_a rho_b) grad_a W_ab with the low-dissipation
+    /// Riemann pressure P* of Zhang, Hu & Adams (2017), J. Comput. Phys. 340:439.
+    Riemann,
+}
+
+impl Named for PressureScheme {
+    const ALL: &'static [PressureScheme] = &[PressureScheme::Symmetric, PressureScheme::Riemann];
+    const NAMES: &'static [&'static str] = &["symmetric", "riemann"];
+    fn name(self) -> &'static str {
+        match self {
+            PressureScheme::Symmetric => "symmetric",
+            PressureScheme::Riemann => "riemann",
+        }
+    }
+}
+
 /// Gravity of magnitude g [m/s^2] down the last axis (-y in 2D, -z in 3D).
 fn down_the_last_axis<const D: usize>(g: f64) -> SVector<f64, D> {
     let mut gravity = SVector::zeros();
@@ -97,11 +141,17 @@ settings! {
         diffusion: DensityDiffusion = DensityDiffusion::Fourtakas, unit "-", Range::Any, Model;
         /// delta of the density diffusion.
         delta: f64 = 0.1, unit "-", Range::NonNegative, Model;
-        /// Monaghan artificial viscosity alpha; 0 switches it off.
+        /// Monaghan artificial viscosity alpha between fluid particles; 0 switches it off.
         alpha: f64 = 0.1, unit "-", Range::NonNegative, Model;
+        /// Monaghan artificial viscosity alpha on fluid-wall pairs (0: none, the default; DBC walls then hold the fluid by pressure alone).
+        wall_alpha: f64 = 0.0, unit "-", Range::NonNegative, Model;
+        /// Wall model: dynamic boundary particles (dbc), or their density from a ghost node mirrored into the fluid (mdbc, English et al. 2022; needs wall normals).
+        wall_model: WallModel = WallModel::Dbc, unit "-", Range::Any, Model;
+        /// Pressure term: symmetric (Monaghan 1992), or with the low-dissipation Riemann pressure of Zhang, Hu & Adams (2017), which damps the acoustic spike of impacts.
+        pressure_scheme: PressureScheme = PressureScheme::Symmetric, unit "-", Range::Any, Model;
         /// Laminar kinematic viscosity nu (Morris, Fox & Zhu 1997); 0 switches it off.
         viscosity: f64 = 0.0, unit "m^2/s", Range::NonNegative, Model;
-        /// No-slip walls for the laminar term: wall particles carry 2 v_wall - v_fluid (Adami et al. 2012); off: walls carry their own velocity.
+        /// No-slip walls for the laminar term: wall particles carry 2 v_wall - v_fluid (Adami et al. 2012); off: free slip under mdbc (the fluid's velocity mirrored across the wall), the walls' own velocity under dbc.
         no_slip: bool = true, unit "-", Range::Any, Model;
         /// Background pressure added to the Tait equation (0: plain Tait).
         background_pressure: f64 = 0.0, unit "Pa", Range::NonNegative, Model;

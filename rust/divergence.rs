@@ -223,6 +223,7 @@ mod tests {
             mass: vec![1.0; n],
             kind: (0..n).map(|i| if i == n - 1 { Kind::Wall } else { Kind::Fluid }).collect(),
             id: (0..n as u32).rev().collect(),
+            normal: vec![Vector2::zeros(); n],
         }
     }
 

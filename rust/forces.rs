@@ -10,7 +10,7 @@
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-use crate::config::{Config, DensityDiffusion as DiffusionChoice};
+use crate::config::{Config, DensityDiffusion as DiffusionChoice, PressureScheme, WallModel};
 use crate::eos::Tait;
 use crate::kernel::{Kernel, KernelKind};
 use crate::neighbors::CellGrid;
@@ -23,6 +23,7 @@ use crate::terms::body_force::BodyForce;
 use crate::terms::diffusion_fourtakas::HydrostaticOffset;
 use crate::terms::diffusion_molteni::DensityDiffusion;
 use crate::terms::laminar_viscosity::LaminarViscosity;
+use crate::terms::riemann_pressure::RiemannPressure;
 use crate::terms::{continuity, pressure, Pair};
 
 /// Pairs filtered and evaluated per batch (a 2D list holds about 15, a 3D one
@@ -41,7 +42,14 @@ pub const ETA2_PER_H2: f64 = 0.001;
 pub struct ForceModel<const D: usize> {
     pub kernel: Kernel,
     pub eos: Tait,
+    /// Between fluid particles.
     pub artificial_viscosity: ArtificialViscosity,
+    /// On fluid-wall pairs (zero unless asked for).
+    pub wall_viscosity: ArtificialViscosity,
+    /// The Riemann pressure term, where chosen; else the symmetric one.
+    pub riemann: Option<RiemannPressure>,
+    /// Wall densities and velocities from the mDBC ghost nodes (else DBC).
+    pub mdbc: bool,
     pub laminar: LaminarViscosity,
     /// Walls carry 2 v_wall - v_fluid in the laminar term (no slip).
     pub no_slip: bool,
@@ -146,6 +154,12 @@ impl<const D: usize> ForceModel<D> {
             kernel,
             eos: Tait::new(config.rho0, c0, config.gamma).with_background(config.background_pressure),
             artificial_viscosity: ArtificialViscosity::new(config.alpha, c0, h),
+            wall_viscosity: ArtificialViscosity::new(config.wall_alpha, c0, h),
+            riemann: match config.pressure_scheme {
+                PressureScheme::Symmetric => None,
+                PressureScheme::Riemann => Some(RiemannPressure::new(config.rho0, c0)),
+            },
+            mdbc: config.wall_model == WallModel::Mdbc,
             laminar: LaminarViscosity { nu: config.viscosity },
             no_slip: config.no_slip,
             diffusion,
@@ -205,6 +219,7 @@ impl<const D: usize> ForceModel<D> {
         grid: &CellGrid<D>,
         pos: &[SVector<f64, D>],
         kind: &[Kind],
+        wall_vel: &[SVector<f64, D>],
         records: &[Neighbor<D>],
         out: &mut Vec<SVector<f64, D>>,
     ) {
@@ -230,7 +245,8 @@ impl<const D: usize> ForceModel<D> {
                 }
             });
             if sum_w > 0.0 {
-                *out = me.vel * 2.0 - sum_wv / sum_w;
+                // The wall's own velocity, not its record's (mDBC's mirror).
+                *out = wall_vel[a] * 2.0 - sum_wv / sum_w;
             }
         });
     }
@@ -281,13 +297,22 @@ impl<const D: usize> ForceModel<D> {
         v_ab_viscous: impl FnOnce() -> SVector<f64, D>,
     ) -> PairRates<D> {
         let v_ab_dot_r = (a.vel - b.vel).dot(&pair.r);
-        let radial = self.artificial_viscosity.radial(v_ab_dot_r, pair.inv) + pressure::radial(a.p_over_rho2, b.p_over_rho2);
+        // Walls have no fluid volume.
+        let both_fluid = a.fluid_volume > 0.0 && b.fluid_volume > 0.0;
+        let viscosity = if both_fluid { self.artificial_viscosity } else { self.wall_viscosity };
+        let pressure = match self.riemann {
+            None => pressure::radial(a.p_over_rho2, b.p_over_rho2),
+            Some(riemann) => {
+                let (p_a, p_b) = (a.p_over_rho2 * a.rho * a.rho, b.p_over_rho2 * b.rho * b.rho);
+                riemann.radial(p_a, p_b, a.rho, b.rho, v_ab_dot_r, pair.r2)
+            }
+        };
+        let radial = viscosity.radial(v_ab_dot_r, pair.inv) + pressure;
         let mut acc = pair.r * (radial * pair.f);
         if LAMINAR {
             acc += self.laminar.acceleration(a.rho, b.rho, pair, v_ab_viscous());
         }
-        // Density diffusion acts between fluid particles only (walls have no fluid volume).
-        let both_fluid = a.fluid_volume > 0.0 && b.fluid_volume > 0.0;
+        // Density diffusion acts between fluid particles only.
         let diffusion = if both_fluid { self.diffusion.rate(self.hydrostatic.psi(a.rho, b.rho, &pair.r), pair) } else { 0.0 };
         PairRates { acc, continuity: continuity::rate(v_ab_dot_r, pair.f), diffusion }
     }

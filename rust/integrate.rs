@@ -134,7 +134,16 @@ pub struct EndState<'a, const D: usize> {
 /// reaction, which moves nothing). Their density never goes below the rest
 /// density: a wall particle in suction would attract fluid into it (Crespo
 /// et al. 2007, CMC 5:173). Returns the tally of the new state.
-pub fn end_step<const D: usize>(s: EndState<'_, D>, dt: f64, rho0: f64, summed_density: bool, limits: &Limits<D>) -> Tally {
+/// With `given_wall_density` (mDBC), a wall's density is its `rho_pred`,
+/// which the wall model set from the fluid.
+pub fn end_step<const D: usize>(
+    s: EndState<'_, D>,
+    dt: f64,
+    rho0: f64,
+    summed_density: bool,
+    given_wall_density: bool,
+    limits: &Limits<D>,
+) -> Tally {
     let half = 0.5 * dt;
     let chunks = (
         s.pos.par_chunks(MIN_CHUNK),
@@ -156,7 +165,7 @@ pub fn end_step<const D: usize>(s: EndState<'_, D>, dt: f64, rho0: f64, summed_d
                 } else {
                     acc[i] = SVector::zeros();
                 }
-                if summed_density {
+                if summed_density || (given_wall_density && !fluid) {
                     rho[i] = rho_pred[i];
                 } else {
                     rho[i] += drho[i] * half;
@@ -275,12 +284,13 @@ mod tests {
             mass: vec![1.0; 2],
             kind: vec![Kind::Fluid, Kind::Wall],
             id: vec![0, 1],
+            normal: vec![Vector2::zeros(); 2],
         };
         let mut acc = vec![Vector2::new(0.0, 8.0), Vector2::new(3.0, 0.0)];
         let (drho, rho_pred) = (vec![4.0, -4.0], vec![0.0; 2]);
         let state =
             EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &rho_pred };
-        let ended = end_step(state, dt, rho0, false, &limits());
+        let ended = end_step(state, dt, rho0, false, false, &limits());
         assert_eq!(p.vel, [Vector2::new(1.0, 0.0), Vector2::new(0.5, 0.0)], "walls keep their velocity");
         assert_eq!(acc, [Vector2::new(0.0, 8.0), Vector2::zeros()], "walls do not accelerate");
         assert_eq!(p.rho, [1002.0, 1000.0], "a wall's density stays at rho0 or above");
@@ -289,13 +299,13 @@ mod tests {
         let summed = vec![1050.0, 990.0];
         let state =
             EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &summed };
-        let ended = end_step(state, dt, rho0, true, &limits());
+        let ended = end_step(state, dt, rho0, true, false, &limits());
         assert_eq!(p.rho, summed, "a summed density is taken as it is");
         assert!(!ended.flagged());
         p.rho[0] = 1200.0;
         let state =
             EndState { pos: &p.pos, vel: &mut p.vel, rho: &mut p.rho, kind: &p.kind, acc: &mut acc, drho: &drho, rho_pred: &rho_pred };
-        let ended = end_step(state, 0.0, rho0, false, &limits());
+        let ended = end_step(state, 0.0, rho0, false, false, &limits());
         assert!(ended.flagged(), "the fluid's density left its window");
         assert!(divergence::verdict(&p, &bounds(), ended, 2, dt).is_err());
     }

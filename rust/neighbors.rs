@@ -328,6 +328,34 @@ impl<const D: usize> CellGrid<D> {
         self.visit_ranges(self.candidate_ranges(a), a, pos, radius, interact);
     }
 
+    /// Call `interact(b, r)` for every particle b with r = x - x_b (nearest
+    /// image) and |r| < radius, `x` any point of the domain (a point outside
+    /// is taken to the nearest border cell): the particles of the 3^D cells
+    /// around the cell of `x`, as sorted last.
+    #[inline(always)]
+    pub fn for_each_near_point(
+        &self,
+        x: &SVector<f64, D>,
+        pos: &[SVector<f64, D>],
+        radius: f64,
+        mut interact: impl FnMut(usize, &SVector<f64, D>),
+    ) {
+        let home = self.coords(x);
+        let mut list = RangeList::new();
+        for code in 0..3usize.pow(D as u32 - 1) {
+            self.push_row(&mut list, &home, &row_offsets::<D>(code));
+        }
+        let radius2 = radius * radius;
+        for range in list.iter() {
+            for (b, xb) in pos.iter().enumerate().take(range.end).skip(range.start) {
+                let r = self.separation(x, xb);
+                if r.norm_squared() < radius2 {
+                    interact(b, &r);
+                }
+            }
+        }
+    }
+
     /// Call `interact(b, r)` for the neighbours b of particle `a` in its half
     /// stencil (`forward_ranges`): over all particles, every neighbour pair
     /// exactly once, and never a particle with itself.

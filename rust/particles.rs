@@ -38,6 +38,10 @@ pub struct Particles<const D: usize> {
     pub mass: Vec<f64>,
     pub kind: Vec<Kind>,
     pub id: Vec<u32>,
+    /// For each wall particle, the vector to the nearest point of the wall
+    /// surface on the fluid side [m] (the mDBC ghost node is x + 2 normal;
+    /// English et al. 2022); zero for fluid particles and where not given.
+    pub normal: Vec<SVector<f64, D>>,
 }
 
 /// The visited flags of the in-place permutations, one bit per particle for
@@ -69,7 +73,7 @@ impl<const D: usize> Particles<D> {
         extra_scalars: &mut [&mut Vec<f64>],
         scratch: &mut ReorderScratch,
     ) {
-        let Particles { pos, vel, rho, mass, kind, id } = self;
+        let Particles { pos, vel, rho, mass, kind, id, normal } = self;
         let ReorderScratch { first_half, second_half } = scratch;
         let (first_extra, other_extras) = extra_vectors.split_at_mut(extra_vectors.len().min(1));
         rayon::join(
@@ -85,6 +89,7 @@ impl<const D: usize> Particles<D> {
                 for v in other_extras.iter_mut() {
                     permute(v, order, second_half);
                 }
+                permute(normal, order, second_half);
                 permute(rho, order, second_half);
                 permute(mass, order, second_half);
                 for s in extra_scalars.iter_mut() {

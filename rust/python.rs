@@ -229,10 +229,12 @@ fn build<const D: usize>(
     masses: Vec<f64>,
     densities: Vec<f64>,
     kinds: Vec<Kind>,
+    wall_normals: Option<&PyReadonlyArray2<'_, f64>>,
 ) -> PyResult<Result<Simulation<D>, SimError>> {
     let pos = rows::<D>("positions", positions)?;
     let vel = rows::<D>("velocities", velocities)?;
-    Ok(config_of::<D>(settings)?.and_then(|config| Simulation::new(config, pos, vel, masses, densities, kinds)))
+    let normals = wall_normals.map(|n| rows::<D>("wall_normals", n)).transpose()?;
+    Ok(config_of::<D>(settings)?.and_then(|config| Simulation::with_normals(config, pos, vel, masses, densities, kinds, normals)))
 }
 
 /// A weakly compressible SPH simulation in 2D or 3D (from the shape of `positions`).
@@ -248,8 +250,11 @@ fn parse<T>(name: &str, value: &str, parse: fn(&str) -> Option<T>, allowed: &str
 #[pymethods]
 impl PySimulation {
     /// `settings`: every solver setting by name (see `settings()`); None keeps a default.
+    /// `wall_normals` (N, D) [m]: for each wall particle the vector to the nearest
+    /// point of the wall surface (fluid rows ignored); needed by wall_model='mdbc'.
     #[new]
-    #[pyo3(signature = (positions, velocities, masses, densities, kinds, **settings))]
+    #[pyo3(signature = (positions, velocities, masses, densities, kinds, *, wall_normals = None, **settings))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         positions: PyReadonlyArray2<'_, f64>,
@@ -257,6 +262,7 @@ impl PySimulation {
         masses: PyReadonlyArray1<'_, f64>,
         densities: PyReadonlyArray1<'_, f64>,
         kinds: PyReadonlyArray1<'_, i64>,
+        wall_normals: Option<PyReadonlyArray2<'_, f64>>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PySimulation> {
         let masses = masses.as_array().to_vec();
@@ -271,8 +277,14 @@ impl PySimulation {
             .collect::<PyResult<Vec<Kind>>>()?;
         let dim = positions.as_array().ncols();
         let inner: Box<dyn AnySimulation> = match dim {
-            2 => Box::new(build::<2>(settings, &positions, &velocities, masses, densities, kinds)?.map_err(|e| to_py_err(py, e))?),
-            3 => Box::new(build::<3>(settings, &positions, &velocities, masses, densities, kinds)?.map_err(|e| to_py_err(py, e))?),
+            2 => Box::new(
+                build::<2>(settings, &positions, &velocities, masses, densities, kinds, wall_normals.as_ref())?
+                    .map_err(|e| to_py_err(py, e))?,
+            ),
+            3 => Box::new(
+                build::<3>(settings, &positions, &velocities, masses, densities, kinds, wall_normals.as_ref())?
+                    .map_err(|e| to_py_err(py, e))?,
+            ),
             _ => return Err(PyValueError::new_err(format!("positions: expected shape (N, 2) or (N, 3), got (N, {dim})"))),
         };
         Ok(PySimulation { inner })
@@ -469,6 +481,7 @@ fn checkpoint_dict<'py, const D: usize>(py: Python<'py>, c: &Checkpoint<D>) -> P
     d.set_item("mass", p.mass.clone().into_pyarray(py))?;
     d.set_item("kind", p.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>().into_pyarray(py))?;
     d.set_item("id", p.id.clone().into_pyarray(py))?;
+    d.set_item("normal", matrix_of(py, &p.normal)?)?;
     d.set_item("sorted_pos", matrix_of(py, &c.sorted_pos)?)?;
     d.set_item("acc", matrix_of(py, &c.acc)?)?;
     d.set_item("drho", c.drho.clone().into_pyarray(py))?;
@@ -524,8 +537,13 @@ fn restore<const D: usize>(py: Python<'_>, state: &Bound<'_, PyDict>, settings: 
             vel: vectors("vel")?,
             rho: scalars("rho")?,
             mass: scalars("mass")?,
-            kind,
             id: ids.as_array().to_vec(),
+            // Checkpoints written before walls had normals hold none.
+            normal: match state.get_item("normal")? {
+                None => vec![SVector::zeros(); kind.len()],
+                Some(_) => vectors("normal")?,
+            },
+            kind,
         },
         sorted_pos: vectors("sorted_pos")?,
         acc: vectors("acc")?,

@@ -5,11 +5,12 @@ use std::time::Instant;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-use crate::config::{Config, DensityMethod};
+use crate::config::{Config, DensityMethod, WallModel};
 use crate::divergence::{self, Bounds, Limits, StepStats};
 use crate::error::SimError;
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
+use crate::mdbc;
 use crate::neighbors::CellGrid;
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
@@ -104,7 +105,8 @@ pub struct Simulation<const D: usize> {
 }
 
 impl<const D: usize> Simulation<D> {
-    /// A simulation from per-particle arrays (row i becomes particle id i).
+    /// A simulation from per-particle arrays (row i becomes particle id i),
+    /// without wall normals (so not for `wall_model = mdbc`).
     pub fn new(
         config: Config<D>,
         pos: Vec<SVector<f64, D>>,
@@ -112,6 +114,20 @@ impl<const D: usize> Simulation<D> {
         mass: Vec<f64>,
         rho: Vec<f64>,
         kind: Vec<Kind>,
+    ) -> Result<Simulation<D>, SimError> {
+        Simulation::with_normals(config, pos, vel, mass, rho, kind, None)
+    }
+
+    /// `new` with the wall normals: for each wall particle the vector to the
+    /// nearest point of the wall surface [m] (fluid rows are ignored).
+    pub fn with_normals(
+        config: Config<D>,
+        pos: Vec<SVector<f64, D>>,
+        vel: Vec<SVector<f64, D>>,
+        mass: Vec<f64>,
+        rho: Vec<f64>,
+        kind: Vec<Kind>,
+        normals: Option<Vec<SVector<f64, D>>>,
     ) -> Result<Simulation<D>, SimError> {
         config.validate()?;
         let n = pos.len();
@@ -129,6 +145,17 @@ impl<const D: usize> Simulation<D> {
         if !kind.contains(&Kind::Fluid) {
             return Err(SimError::invalid("kinds", "no fluid particle"));
         }
+        let normal = match normals {
+            None => vec![SVector::zeros(); n],
+            Some(normals) => {
+                if normals.len() != n {
+                    return Err(SimError::invalid("wall_normals", &format!("has {} rows, positions has {n}", normals.len())));
+                }
+                check_finite_vectors("wall_normals", &normals)?;
+                normals.into_iter().zip(&kind).map(|(v, k)| if *k == Kind::Wall { v } else { SVector::zeros() }).collect()
+            }
+        };
+        check_normals(&config, &kind, &normal)?;
         check_finite_vectors("positions", &pos)?;
         check_finite_vectors("velocities", &vel)?;
         check_positive("masses", &mass)?;
@@ -163,7 +190,7 @@ impl<const D: usize> Simulation<D> {
             phases: PhaseSeconds::default(),
         };
         let state = Checkpoint {
-            particles: Particles { pos, vel, rho, mass, kind, id },
+            particles: Particles { pos, vel, rho, mass, kind, id, normal },
             sorted_pos: Vec::new(),
             acc: vec![SVector::zeros(); n],
             drho: vec![0.0; n],
@@ -294,6 +321,10 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("id is not a permutation of 0..{n}")));
             }
         }
+        if p.normal.len() != n {
+            return Err(SimError::invalid("checkpoint", &format!("normal has {} rows, pos has {n}", p.normal.len())));
+        }
+        check_normals(&config, &p.kind, &p.normal)?;
         check_finite_vectors("checkpoint sorted_pos", &state.sorted_pos)?;
         check_positive("checkpoint mass", &p.mass)?;
         check_positive("checkpoint rho", &p.rho)?;
@@ -422,8 +453,13 @@ impl<const D: usize> Simulation<D> {
                 }
             });
         }
+        if self.model.mdbc {
+            let (kernel, rho0) = (&self.model.kernel, self.config.rho0);
+            let (rho, vel) = (&mut self.rho_pred, &mut self.vel_pred);
+            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, rho0, rho, vel);
+        }
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
-        self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &self.records, &mut self.viscous_velocities);
+        self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &p.vel, &self.records, &mut self.viscous_velocities);
     }
 
     /// The pair loop, from the records of `prepare_records`.
@@ -503,7 +539,7 @@ impl<const D: usize> Simulation<D> {
             drho: &self.drho,
             rho_pred: &self.rho_pred,
         };
-        let ended = integrate::end_step(state, dt, rho0, summation, &limits);
+        let ended = integrate::end_step(state, dt, rho0, summation, self.model.mdbc, &limits);
         self.last = divergence::verdict(&self.particles, &bounds, ended, step, time)?;
         clock.charge(&mut self.stats.phases.end);
         if self.config.shifting > 0.0 {
@@ -671,6 +707,22 @@ fn stripe_axis<const D: usize>(config: &Config<D>) -> usize {
         .filter(|&d| config.gravity[d].abs() <= 0.5 * g || g == 0.0)
         .max_by(|&a, &b| lengths[a].total_cmp(&lengths[b]).then(a.cmp(&b)))
         .unwrap_or(D - 1)
+}
+
+/// Under mDBC every wall particle needs its vector to the wall surface.
+fn check_normals<const D: usize>(config: &Config<D>, kind: &[Kind], normal: &[SVector<f64, D>]) -> Result<(), SimError> {
+    if config.wall_model != WallModel::Mdbc {
+        return Ok(());
+    }
+    match kind.iter().zip(normal).position(|(k, v)| *k == Kind::Wall && v.norm_squared() == 0.0) {
+        None => Ok(()),
+        Some(i) => Err(SimError::invalid(
+            "wall_normals",
+            &format!(
+                "wall_model 'mdbc' needs every wall particle's vector to the wall surface; row {i} has none (pass wall_normals, or use wall_model 'dbc')"
+            ),
+        )),
+    }
 }
 
 fn check_finite_vectors<const D: usize>(name: &str, values: &[SVector<f64, D>]) -> Result<(), SimError> {

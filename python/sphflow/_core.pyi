@@ -41,6 +41,7 @@ class Simulation:
         densities: NDArray[np.float64],
         kinds: NDArray[np.int64],
         *,
+        wall_normals: Optional[NDArray[np.float64]] = None,
         # BEGIN settings: generated from the core's declaration by `python -m sphflow.stubs`
         spacing: float,
         h: float,
@@ -56,6 +57,9 @@ class Simulation:
         diffusion: Optional[Literal['fourtakas', 'molteni', 'none']] = ...,
         delta: Optional[float] = ...,
         alpha: Optional[float] = ...,
+        wall_alpha: Optional[float] = ...,
+        wall_model: Optional[Literal['dbc', 'mdbc']] = ...,
+        pressure_scheme: Optional[Literal['symmetric', 'riemann']] = ...,
         viscosity: Optional[float] = ...,
         no_slip: Optional[bool] = ...,
         background_pressure: Optional[float] = ...,

@@ -23,6 +23,8 @@ CHECKPOINT_FORMAT_VERSION = 1
 
 #: The state entries that are arrays (the rest are scalars, kept in the header).
 _STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred")
+#: Arrays a checkpoint may lack (those written before walls had normals).
+_OPTIONAL_ARRAYS = ("normal",)
 
 DivergenceError = _core.DivergenceError
 
@@ -60,6 +62,10 @@ class Simulation:
         densities: (N,) [kg/m^3]
         kinds: (N,) integers, FLUID (0) or WALL (1)
         config: the solver settings
+        wall_normals: (N, D) [m] or None: for each wall particle the vector to the
+            nearest point of the wall surface (on the fluid side; its length the
+            distance); rows of fluid particles are ignored. Needed by
+            ``wall_model="mdbc"``, whose ghost node is x + 2 wall_normal.
 
     Rows keep their order: every array read back is in the order given here.
     Bad input raises ValueError or TypeError naming the argument; a diverging
@@ -74,6 +80,7 @@ class Simulation:
         densities: ArrayLike,
         kinds: ArrayLike,
         config: SolverConfig,
+        wall_normals: Optional[ArrayLike] = None,
     ) -> None:
         if not isinstance(config, SolverConfig):
             raise TypeError(f"config: expected a SolverConfig, got {type(config).__name__}")
@@ -89,8 +96,13 @@ class Simulation:
         for name, arr in (("masses", m), ("densities", rho), ("kinds", k)):
             if arr.shape[0] != x.shape[0]:
                 raise ValueError(f"{name}: expected {x.shape[0]} rows like positions, got {arr.shape[0]}")
+        normals = None
+        if wall_normals is not None:
+            normals = as_real_array("wall_normals", wall_normals, 2)
+            if normals.shape != x.shape:
+                raise ValueError(f"wall_normals: expected shape {x.shape} like positions, got {normals.shape}")
         self.config = config
-        self._sim = _core.Simulation(x, v, m, rho, k, **config.core_kwargs())
+        self._sim = _core.Simulation(x, v, m, rho, k, wall_normals=normals, **config.core_kwargs())
 
     # Stepping (the GIL is released inside; Ctrl-C stops at a step boundary
     # within a fraction of a second, raising KeyboardInterrupt).
@@ -114,9 +126,9 @@ class Simulation:
             "format_version": CHECKPOINT_FORMAT_VERSION,
             "sphflow_version": __version__,
             "config": self.config.to_dict(),
-            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS},
+            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS + _OPTIONAL_ARRAYS},
         }
-        arrays = {k: state[k] for k in _STATE_ARRAYS}
+        arrays = {k: state[k] for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS}
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, header=np.array(json.dumps(header)), **arrays)
@@ -219,7 +231,8 @@ def read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             missing = [k for k in _STATE_ARRAYS if k not in data.files]
             if missing:
                 raise ValueError(f"lacks the arrays {missing}")
-            arrays = {k: np.ascontiguousarray(data[k]) for k in _STATE_ARRAYS}
+            present = [k for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS if k in data.files]
+            arrays = {k: np.ascontiguousarray(data[k]) for k in present}
     except FileNotFoundError:
         raise ValueError(f"checkpoint {path}: no such file") from None
     except (OSError, KeyError, TypeError, IndexError, zipfile.BadZipFile, json.JSONDecodeError, ValueError, EOFError) as err:

@@ -24,6 +24,7 @@ pub mod diffusion_fourtakas;
 pub mod diffusion_molteni;
 pub mod laminar_viscosity;
 pub mod pressure;
+pub mod riemann_pressure;
 pub mod shifting;
 
 /// One pair (a, b) within the kernel support, as the pair loop computes it

@@ -90,6 +90,15 @@ def tank_walls(interior_cells: Sequence[int], dx: float, layers: int) -> NDArray
     return points[~inside]
 
 
+def box_wall_normals(points: NDArray[np.float64], interior: Sequence[float]) -> NDArray[np.float64]:
+    """For points outside the box [0, interior], the vector to its nearest
+    surface point (N, D) [m]: along the normal of the face they face, and to
+    the edge or corner for those beyond one. The wall particles of
+    `tank_walls` lie half a spacing and more outside the box, so every vector
+    is at least dx/2 long; the mDBC ghost node is x + 2 vector."""
+    return np.clip(points, 0.0, np.asarray(interior, dtype=float)) - points
+
+
 def wall_layers(h: float, dx: float) -> int:
     """Enough layers that a fluid particle at the wall sees a full kernel: ceil(2h/dx)."""
     return math.ceil(2.0 * h / dx - 1e-9)
@@ -175,4 +184,6 @@ def tank_scene(
     # uniform lattice would not match the densities, and the symmetric pressure
     # gradient would be off by 2 p / (rho0 c0^2) (1% at the bottom at c0 = 10 sqrt(2 g H)).
     masses = densities * dx**dim
-    return Scene(name, positions, np.zeros_like(positions), masses, densities, kinds, config, params)
+    normals = np.zeros_like(positions)
+    normals[len(fluid):] = box_wall_normals(walls, tank)
+    return Scene(name, positions, np.zeros_like(positions), masses, densities, kinds, config, params, wall_normals=normals)

@@ -52,7 +52,12 @@ def _channel(name: str, *, dx: float, gap: float, length: float, nu: float, body
                           periodic=(True, False), rho0=rho0, gravity=(body_force, 0.0), viscosity=nu, **solver_options)
     params = dict(dx=dx, h=h, h_over_dx=h_over_dx, gap=gap, length=length, nu=nu, body_force=body_force, plate_speed=plate_speed,
                   u_ref=u_max, c0=c0, rho0=rho0, wall_layers=layers, time_scale=gap**2 / nu)
-    return Scene(name, positions, velocities, np.full(len(positions), rho0 * dx * dx), np.full(len(positions), rho0), kinds, config, params)
+    # The plates' surfaces are y = 0 and y = gap, half a spacing beyond the walls' first layers.
+    normals = np.zeros_like(positions)
+    walls = kinds == WALL
+    normals[walls, 1] = np.clip(positions[walls, 1], 0.0, gap) - positions[walls, 1]
+    return Scene(name, positions, velocities, np.full(len(positions), rho0 * dx * dx), np.full(len(positions), rho0), kinds, config, params,
+                 wall_normals=normals)
 
 
 def poiseuille(*, dx: float = 2.5e-5, gap: float = 1e-3, length: Optional[float] = None, nu: float = 1e-6, body_force: float = 1e-4,

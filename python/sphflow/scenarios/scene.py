@@ -19,7 +19,10 @@ class Scene:
 
     positions (N, D) [m], velocities (N, D) [m/s], masses (N,) [kg, or kg/m in
     2D], densities (N,) [kg/m^3], kinds (N,) FLUID/WALL. ``params`` holds the
-    case's own parameters (for reports and observables).
+    case's own parameters (for reports and observables). ``wall_normals``
+    (N, D) [m], where the builder knows the geometry: for each wall particle
+    the vector to the nearest point of the wall surface (zeros for fluid
+    rows); ``wall_model="mdbc"`` needs them.
     """
 
     name: str
@@ -30,6 +33,7 @@ class Scene:
     kinds: NDArray[np.uint8]
     config: SolverConfig
     params: dict[str, Any] = field(default_factory=dict)
+    wall_normals: Optional[NDArray[np.float64]] = None
 
     @property
     def dim(self) -> int:
@@ -50,4 +54,5 @@ class Scene:
             solver_options["threads"] = threads
         if solver_options:
             config = config.with_options(**solver_options)
-        return Simulation(self.positions, self.velocities, self.masses, self.densities, self.kinds, config)
+        return Simulation(self.positions, self.velocities, self.masses, self.densities, self.kinds, config,
+                          wall_normals=self.wall_normals)

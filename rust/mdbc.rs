@@ -1,0 +1,294 @@
+//! The modified dynamic boundary condition (mDBC; English, Rostami, Gaudio,
+//! Dominguez & Rogers 2022, Comp. Part. Mech. 9:1): each wall particle takes
+//! the density of the fluid at its ghost node x_g = x_w + 2 n (n the vector
+//! to the wall surface), mirrored back to the particle by the gradient there.
+//!
+//! At the ghost node the density and its gradient come from the first-order
+//! (linear) corrected SPH interpolation of Liu & Liu (2006, Appl. Numer.
+//! Math. 56:19), as in DualSPHysics (JSphCpu_mdbc.cpp,
+//! InteractionMdbcCorrectionT2): the Taylor expansion
+//! rho_b = rho_g - grad rho . (x_g - x_b), multiplied by V_b W_gb and by
+//! V_b grad W_gb and summed over the fluid b, gives the (D+1) x (D+1) system
+//!
+//!   [ sum V W      sum V W dr^T     ] [  rho_g     ]   [ sum m W     ]
+//!   [ sum V gradW  sum V gradW dr^T ] [ -grad rho  ] = [ sum m gradW ]
+//!
+//! with dr = x_g - x_b, V_b = m_b / rho_b. Then rho_w = rho_g + grad rho . (x_w - x_g).
+//! The first row of A is dimensionless, the others per metre, so that det A
+//! is dimensionless; where |det A| < 1e-3 (DualSPHysics' limit) the fit is
+//! ill-conditioned (too few fluid neighbours on one side) and the wall takes
+//! the Shepard value sum m W / sum V W instead.
+//!
+//! A linear density field (hydrostatics with the linear equation of state)
+//! is reproduced exactly, so the wall's pressure continues the fluid's and
+//! the fluid lies on the wall surface, half a spacing from the first wall
+//! layer, instead of the 1.3 dx gap of plain DBC.
+
+use nalgebra::{Matrix4, SVector, Vector4};
+use rayon::prelude::*;
+
+use crate::kernel::Kernel;
+use crate::neighbors::CellGrid;
+use crate::particles::Kind;
+use crate::schedule::MIN_CHUNK;
+
+/// |det A| below which the corrected fit falls back to Shepard (DualSPHysics' determlimit).
+pub const DET_MIN: f64 = 1e-3;
+
+/// Kernel sum sum_b V_b W_gb below which the ghost node counts as at the
+/// free surface (DualSPHysics' mDBC2 uses 0.1).
+pub const FREE_SURFACE_SUM: f64 = 0.1;
+
+/// What the fluid around one ghost node gives a wall particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GhostValue<const D: usize> {
+    /// The wall particle's density [kg/m^3].
+    pub rho: f64,
+    /// The Shepard velocity of the fluid at the ghost node [m/s] (zero if no fluid).
+    pub vel: SVector<f64, D>,
+    /// Whether the corrected (linear) fit was used, rather than Shepard or rest.
+    pub corrected: bool,
+}
+
+/// The sums of the corrected interpolation at one point, accumulated over
+/// the fluid particles within the support.
+#[derive(Clone, Copy, Debug)]
+pub struct GhostSums<const D: usize> {
+    /// A of the module's system, (D+1) x (D+1) in the top-left of a 4 x 4.
+    a: Matrix4<f64>,
+    /// The right-hand side [sum m W, sum m grad W].
+    b: Vector4<f64>,
+    /// sum V W v [m/s].
+    vel: SVector<f64, D>,
+}
+
+impl<const D: usize> Default for GhostSums<D> {
+    fn default() -> Self {
+        GhostSums { a: Matrix4::zeros(), b: Vector4::zeros(), vel: SVector::zeros() }
+    }
+}
+
+impl<const D: usize> GhostSums<D> {
+    /// Add fluid particle b at dr = x_g - x_b, of mass m [kg], density rho and velocity v,
+    /// with the kernel's W(|dr|) and f = W'(|dr|)/|dr| (grad_g W = f dr).
+    #[inline(always)]
+    pub fn add(&mut self, dr: &SVector<f64, D>, w: f64, f: f64, mass: f64, rho: f64, vel: &SVector<f64, D>) {
+        let volume = mass / rho;
+        let vw = volume * w;
+        self.a[(0, 0)] += vw;
+        self.b[0] += mass * w;
+        self.vel += vel * vw;
+        for j in 0..D {
+            self.a[(0, j + 1)] += dr[j] * vw;
+        }
+        for i in 0..D {
+            let vf = volume * f * dr[i];
+            self.a[(i + 1, 0)] += vf;
+            self.b[i + 1] += mass * f * dr[i];
+            for j in 0..D {
+                self.a[(i + 1, j + 1)] += dr[j] * vf;
+            }
+        }
+    }
+
+    /// The wall particle's value, its ghost node `ghost_offset` = x_g - x_w
+    /// away, at rest density rho0 [kg/m^3].
+    pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64) -> GhostValue<D> {
+        let shepard_sum = self.a[(0, 0)];
+        if shepard_sum <= 0.0 {
+            // No fluid near the ghost node: a dry wall at rest density.
+            return GhostValue { rho: rho0, vel: SVector::zeros(), corrected: false };
+        }
+        let vel = self.vel / shepard_sum;
+        let shepard = self.b[0] / shepard_sum;
+        if shepard_sum < FREE_SURFACE_SUM {
+            // A ghost node at the free surface sees a few fluid particles on
+            // one side: its density would be in suction and pull the fluid
+            // onto the wall, so it is kept at the rest density or above
+            // (DualSPHysics' mDBC2: "trying to avoid too negative pressures").
+            return GhostValue { rho: shepard.max(rho0), vel, corrected: false };
+        }
+        let mut a = self.a;
+        for k in D + 1..4 {
+            a[(k, k)] = 1.0;
+        }
+        let det = a.determinant();
+        if det.abs() >= DET_MIN {
+            if let Some(inverse) = a.try_inverse() {
+                let x = inverse * self.b;
+                let rho_g = x[0];
+                // grad rho = -x[1..]; rho_w = rho_g + grad rho . (x_w - x_g) = rho_g + x[1..] . ghost_offset.
+                let mut rho = rho_g;
+                for j in 0..D {
+                    rho += x[j + 1] * ghost_offset[j];
+                }
+                if rho.is_finite() && rho > 0.0 {
+                    return GhostValue { rho, vel, corrected: true };
+                }
+            }
+        }
+        GhostValue { rho: shepard, vel, corrected: false }
+    }
+}
+
+/// The velocity a wall particle of velocity `wall_vel` shows the fluid in
+/// the pair terms, from the fluid velocity `ghost_vel` at its ghost node and
+/// its normal: the ghost's velocity mirrored across the wall, its tangential
+/// part kept and its normal part (relative to the wall) reversed, so that
+/// the normal velocity vanishes at the wall surface (impermeable) and the
+/// pressure, continuity and artificial-viscosity terms see no shear there.
+/// No slip is the laminar term's business: with `no_slip` it sees
+/// 2 v_w - v~ instead (`forces::ForceModel::no_slip_wall_velocities`).
+#[inline]
+pub fn mirrored_velocity<const D: usize>(
+    wall_vel: &SVector<f64, D>,
+    ghost_vel: &SVector<f64, D>,
+    normal: &SVector<f64, D>,
+) -> SVector<f64, D> {
+    let relative = ghost_vel - wall_vel;
+    let n2 = normal.norm_squared();
+    if n2 == 0.0 {
+        return *wall_vel;
+    }
+    wall_vel + relative - normal * (2.0 * relative.dot(normal) / n2)
+}
+
+/// The mDBC pass over the wall particles: their density (into `rho`) and
+/// the velocity they show the fluid (into `vel`), from the fluid's `rho`,
+/// `vel`, `mass` at positions `pos`. Fluid rows are left as they are. The
+/// grid must be the one `pos` was last sorted into (its cells are wider than
+/// the support plus the drift since, so the ghost's stencil holds every
+/// fluid particle within the support).
+#[allow(clippy::too_many_arguments)]
+pub fn wall_states<const D: usize>(
+    kernel: &Kernel,
+    grid: &CellGrid<D>,
+    pos: &[SVector<f64, D>],
+    kind: &[Kind],
+    normal: &[SVector<f64, D>],
+    mass: &[f64],
+    wall_vel: &[SVector<f64, D>],
+    rho0: f64,
+    rho: &mut [f64],
+    vel: &mut [SVector<f64, D>],
+) {
+    let support = kernel.support;
+    let values: Vec<Option<(f64, SVector<f64, D>)>> = (0..pos.len())
+        .into_par_iter()
+        .with_min_len(MIN_CHUNK)
+        .map(|a| {
+            if kind[a] != Kind::Wall {
+                return None;
+            }
+            let ghost = pos[a] + normal[a] * 2.0;
+            let mut sums = GhostSums::<D>::default();
+            grid.for_each_near_point(&ghost, pos, support, |b, dr| {
+                if kind[b] == Kind::Fluid {
+                    let r = dr.norm();
+                    sums.add(dr, kernel.w(r), kernel.dw_over_r(r), mass[b], rho[b], &vel[b]);
+                }
+            });
+            let value = sums.value(&(normal[a] * 2.0), rho0);
+            Some((value.rho, mirrored_velocity(&wall_vel[a], &value.vel, &normal[a])))
+        })
+        .collect();
+    rho.par_iter_mut().zip(vel.par_iter_mut()).zip(values.par_iter()).with_min_len(MIN_CHUNK).for_each(|((r, v), value)| {
+        if let Some((rho_w, vel_w)) = value {
+            *r = *rho_w;
+            *v = *vel_w;
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::KernelKind;
+    use nalgebra::Vector2;
+
+    /// Sums at `ghost` over a lattice of spacing dx filling y > y_surface
+    /// (rotated by `angle` about the origin), density rho(x) = rho0 + grad . x.
+    fn lattice_sums(ghost: Vector2<f64>, angle: f64, grad: Vector2<f64>, dx: f64, kernel: &Kernel) -> GhostSums<2> {
+        let (c, s) = (angle.cos(), angle.sin());
+        let mut sums = GhostSums::default();
+        for i in -20..20 {
+            for j in 0..20 {
+                let local = Vector2::new((i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx);
+                let x = Vector2::new(c * local.x - s * local.y, s * local.x + c * local.y);
+                let rho = 1000.0 + grad.dot(&x);
+                let dr = ghost - x;
+                let r = dr.norm();
+                if r < kernel.support {
+                    sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), rho * dx * dx, rho, &Vector2::new(0.3, -0.1));
+                }
+            }
+        }
+        sums
+    }
+
+    /// A hydrostatic column over a flat floor (surface y = 0, the fluid
+    /// lattice above it): with a linear density the ghost node of every wall
+    /// layer reads it exactly, and the extrapolation lands on the wall
+    /// particle's own linear value, below the floor.
+    #[test]
+    fn the_ghost_node_reproduces_a_linear_field_at_every_layer() {
+        let dx = 0.01;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.5 * dx, 2);
+        let grad = Vector2::new(0.0, -1000.0 * 9.81 / (20.0 * 20.0));
+        for layer in 0..3 {
+            let wall = Vector2::new(0.3 * dx, -(layer as f64 + 0.5) * dx);
+            let normal = Vector2::new(0.0, -wall.y);
+            let sums = lattice_sums(wall + normal * 2.0, 0.0, grad, dx, &kernel);
+            let value = sums.value(&(normal * 2.0), 1000.0);
+            let exact = 1000.0 + grad.dot(&wall);
+            assert!(value.corrected, "layer {layer}");
+            assert!((value.rho - exact).abs() < 1e-9 * exact, "layer {layer}: {} vs {exact}", value.rho);
+            assert!((value.vel - Vector2::new(0.3, -0.1)).norm() < 1e-12, "the Shepard velocity of a uniform flow");
+        }
+    }
+
+    /// The same on a wall tilted by 30 degrees, with a field that varies
+    /// along and across it: the fit does not depend on the lattice's axes.
+    #[test]
+    fn a_tilted_wall_reads_the_linear_field_too() {
+        let dx = 0.01;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx, 2);
+        let angle = 30f64.to_radians();
+        let inward = Vector2::new(-angle.sin(), angle.cos());
+        let grad = Vector2::new(3.0, -7.0);
+        let wall = Vector2::new(0.02 * angle.cos(), 0.02 * angle.sin()) - inward * (1.5 * dx);
+        let normal = inward * (1.5 * dx);
+        let sums = lattice_sums(wall + normal * 2.0, angle, grad, dx, &kernel);
+        let value = sums.value(&(normal * 2.0), 1000.0);
+        let exact = 1000.0 + grad.dot(&wall);
+        assert!(value.corrected);
+        assert!((value.rho - exact).abs() < 1e-9 * exact, "{} vs {exact}", value.rho);
+    }
+
+    /// With only the tip of the kernel in the fluid the fit is ill
+    /// conditioned: Shepard, at rest density or above at a free surface,
+    /// and rest density where no fluid is in reach.
+    #[test]
+    fn thin_coverage_falls_back_to_shepard_and_rest() {
+        let dx = 0.01;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx, 2);
+        let mut sums = GhostSums::<2>::default();
+        let dr = Vector2::new(0.0, -0.9 * kernel.support);
+        let r = dr.norm();
+        sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), 990.0 * dx * dx, 990.0, &Vector2::new(1.0, 0.0));
+        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0);
+        assert!(!value.corrected);
+        assert_eq!(value.rho, 1000.0, "suction at a free-surface wall is cut at rho0");
+        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0);
+        assert_eq!((dry.rho, dry.vel), (1000.0, Vector2::zeros()));
+    }
+
+    #[test]
+    fn the_mirror_keeps_the_tangential_velocity_and_reverses_the_normal_one() {
+        let (wall, ghost, normal) = (Vector2::new(0.1, 0.0), Vector2::new(1.1, 0.5), Vector2::new(0.0, 0.004));
+        let mirror = mirrored_velocity(&wall, &ghost, &normal);
+        assert!((mirror - Vector2::new(1.1, -0.5)).norm() < 1e-15, "{mirror:?}");
+        // Halfway between the ghost and its mirror the normal velocity is the wall's.
+        assert!(((mirror + ghost) / 2.0 - wall).dot(&normal).abs() < 1e-18);
+    }
+}

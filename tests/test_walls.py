@@ -1,0 +1,98 @@
+"""The wall models: mDBC (English et al. 2022) against the still tank's
+hydrostatics and the gap at its walls, its normals from the builders, and
+the error without them."""
+
+import numpy as np
+import pytest
+
+import sphflow
+from sphflow.probes import PressureProbe
+from sphflow.scenarios import dam_break, poiseuille, still_tank
+
+DX = 0.02
+DEPTH = 0.5
+LENGTH = 1.0
+SETTLE_S = 1.0
+
+
+@pytest.fixture(scope="module")
+def settled():
+    scene = still_tank(dx=DX, length=LENGTH, depth=DEPTH, wall_model="mdbc", no_slip=False)
+    sim = scene.simulation()
+    sim.advance_to(SETTLE_S)
+    return scene, sim
+
+
+def test_the_tank_builder_gives_each_wall_particle_its_vector_to_the_surface():
+    scene = still_tank(dx=DX, length=LENGTH, depth=DEPTH)
+    walls = scene.kinds == sphflow.WALL
+    n = scene.wall_normals[walls]
+    ghost = scene.positions[walls] + 2 * n
+    # The surface point x + n lies on the tank's inner box, the ghost node inside it.
+    surface = scene.positions[walls] + n
+    on_box = np.isclose(surface[:, 0], 0) | np.isclose(surface[:, 0], LENGTH) | np.isclose(surface[:, 1], 0)
+    assert on_box.all()
+    assert (ghost[:, 1] > 0).all() and (ghost[:, 0] > 0).all() and (ghost[:, 0] < LENGTH).all()
+    # The first layer sits half a spacing off the surface, the next ones a spacing further each.
+    lengths = np.linalg.norm(n, axis=1)
+    assert lengths.min() == pytest.approx(DX / 2)
+    assert np.allclose(scene.wall_normals[~walls], 0)
+
+
+def test_channel_plates_have_normals_across_the_gap():
+    scene = poiseuille(dx=1e-4)
+    walls = scene.kinds == sphflow.WALL
+    n = scene.wall_normals[walls]
+    assert np.allclose(n[:, 0], 0)
+    surface_y = scene.positions[walls, 1] + n[:, 1]
+    assert np.all(np.isclose(surface_y, 0, atol=1e-12) | np.isclose(surface_y, scene.params["gap"]))
+
+
+def test_mdbc_without_normals_is_refused_naming_them():
+    scene = dam_break(dx=0.1)
+    scene.wall_normals = None
+    with pytest.raises(ValueError, match="wall_normals.*mdbc"):
+        scene.simulation(wall_model="mdbc")
+    scene.simulation(wall_model="dbc")
+
+
+def test_mdbc_reads_the_hydrostatic_pressure_on_the_wall_face(settled):
+    scene, sim = settled
+    rho_g = scene.params["rho0"] * scene.params["g"]
+    # Points on the wall surfaces: the floor's middle, the left wall at half and
+    # three quarters of the depth, the right wall near the bottom.
+    points = np.array([[LENGTH / 2, 0.0], [0.0, DEPTH / 2], [0.0, DEPTH / 4], [LENGTH, 0.1 * DEPTH]])
+    probe = PressureProbe(scene.config, points)
+    probe.sample(sim.time, sim)
+    expected = rho_g * (DEPTH - points[:, 1])
+    # The issue's bound, 0.5% of rho g depth: the mDBC walls carry the fluid's
+    # linear pressure, so the probe's linear fit spans the wall face.
+    assert np.abs(probe.values[-1] - expected).max() <= 0.005 * rho_g * DEPTH
+
+
+def test_mdbc_keeps_the_fluid_half_a_spacing_off_the_wall(settled):
+    scene, sim = settled
+    fluid = sim.kinds() == sphflow.FLUID
+    x = sim.positions()[fluid]
+    below = x[:, 1] < 0.8 * DEPTH  # the first layer near the free surface is left to the surface's own motion
+    gaps = {
+        "left": x[below & (x[:, 0] < DX), 0],
+        "right": LENGTH - x[below & (x[:, 0] > LENGTH - DX), 0],
+        "floor": x[(x[:, 1] < DX) & (x[:, 0] > 2 * DX) & (x[:, 0] < LENGTH - 2 * DX), 1],
+    }
+    for name, gap in gaps.items():
+        # The issue's bound: dx/2 +- 10% between the wall surface and the nearest fluid.
+        assert gap.mean() == pytest.approx(DX / 2, rel=0.1), name
+        assert gap.min() >= 0.4 * DX, name
+
+
+def test_a_mdbc_checkpoint_goes_on_bit_for_bit(tmp_path):
+    scene = dam_break(dx=0.1)
+    sim = scene.simulation(wall_model="mdbc")
+    sim.step(20)
+    path = sim.save(tmp_path / "state.npz")
+    sim.step(20)
+    again = sphflow.Simulation.load(path)
+    again.step(20)
+    assert np.array_equal(sim.positions(), again.positions())
+    assert np.array_equal(sim.densities(), again.densities())
