@@ -11,6 +11,7 @@ pub mod error;
 pub mod forces;
 pub mod integrate;
 pub mod kernel;
+pub mod motion;
 pub mod neighbors;
 pub mod pair_list;
 pub mod particles;

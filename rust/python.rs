@@ -6,19 +6,22 @@
 
 use std::time::{Duration, Instant};
 
-use nalgebra::SVector;
+use std::sync::Arc;
+
+use nalgebra::{SVector, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
 
 use crate::config::Config;
 use crate::divergence::StepStats;
 use crate::eos::Tait;
 use crate::error::SimError;
 use crate::kernel::{Kernel, KernelKind};
+use crate::motion::{BodyState, Motion, Pose, PoseFunction};
 use crate::neighbors;
 use crate::particles::Kind;
 use crate::particles::Particles;
@@ -222,6 +225,7 @@ fn config_of<const D: usize>(settings: Option<&Bound<'_, PyDict>>) -> PyResult<R
     Ok(Config::<D>::from_values(&values).and_then(|c| c.validate().map(|_| c)))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn build<const D: usize>(
     settings: Option<&Bound<'_, PyDict>>,
     positions: &PyReadonlyArray2<'_, f64>,
@@ -229,10 +233,142 @@ fn build<const D: usize>(
     masses: Vec<f64>,
     densities: Vec<f64>,
     kinds: Vec<Kind>,
+    bodies: Option<Vec<i32>>,
+    motions: Option<&Bound<'_, PyList>>,
 ) -> PyResult<Result<Simulation<D>, SimError>> {
     let pos = rows::<D>("positions", positions)?;
     let vel = rows::<D>("velocities", velocities)?;
-    Ok(config_of::<D>(settings)?.and_then(|config| Simulation::new(config, pos, vel, masses, densities, kinds)))
+    let bodies = match (bodies, motions) {
+        (None, None) => None,
+        (Some(b), Some(m)) => Some((b, motions_of::<D>(m)?)),
+        (Some(_), None) => return Err(PyValueError::new_err("motions: bodies were given without motions (one per body)")),
+        (None, Some(_)) => return Err(PyValueError::new_err("bodies: motions were given without bodies (the body of each particle)")),
+    };
+    Ok(config_of::<D>(settings)?.and_then(|config| Simulation::with_bodies(config, pos, vel, masses, densities, kinds, bodies)))
+}
+
+/// A number of a motion's dict.
+fn motion_real(spec: &Bound<'_, PyDict>, key: &str, k: usize) -> PyResult<f64> {
+    let value = spec.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("motions[{k}]: {key} is missing")))?;
+    let v = real(&format!("motions[{k}].{key}"), &value)?;
+    if !v.is_finite() {
+        return Err(PyValueError::new_err(format!("motions[{k}].{key}: must be finite, got {v}")));
+    }
+    Ok(v)
+}
+
+/// A vector of `n` numbers of a motion's dict.
+fn motion_reals(spec: &Bound<'_, PyDict>, key: &str, k: usize, n: usize) -> PyResult<Vec<f64>> {
+    let value = spec.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("motions[{k}]: {key} is missing")))?;
+    let values: Vec<f64> =
+        value.extract().map_err(|_| PyTypeError::new_err(format!("motions[{k}].{key}: expected {n} numbers, got {}", describe(&value))))?;
+    if values.len() != n || values.iter().any(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("motions[{k}].{key}: expected {n} finite numbers, got {values:?}")));
+    }
+    Ok(values)
+}
+
+/// The motions of `sphflow.motion`, each given as its dict (`Motion._spec()`).
+fn motions_of<const D: usize>(list: &Bound<'_, PyList>) -> PyResult<Vec<Motion<D>>> {
+    let mut out = Vec::with_capacity(list.len());
+    for (k, item) in list.iter().enumerate() {
+        let spec =
+            item.cast::<PyDict>().map_err(|_| PyTypeError::new_err(format!("motions[{k}]: expected a dict, got {}", describe(&item))))?;
+        let kind: String = spec
+            .get_item("type")?
+            .ok_or_else(|| PyValueError::new_err(format!("motions[{k}]: type is missing")))?
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("motions[{k}].type: expected a string")))?;
+        let vector = |key: &str| -> PyResult<SVector<f64, D>> { Ok(SVector::from_column_slice(&motion_reals(spec, key, k, D)?)) };
+        let axis = || -> PyResult<Vector3<f64>> {
+            let a = Vector3::from_column_slice(&motion_reals(spec, "axis", k, 3)?);
+            if a.norm() == 0.0 {
+                return Err(PyValueError::new_err(format!("motions[{k}].axis: must not be zero")));
+            }
+            Ok(a.normalize())
+        };
+        let period = || -> PyResult<f64> {
+            let t = motion_real(spec, "period", k)?;
+            if t <= 0.0 {
+                return Err(PyValueError::new_err(format!("motions[{k}].period: must be positive, got {t}")));
+            }
+            Ok(t)
+        };
+        let motion = match kind.as_str() {
+            "fixed" => Motion::Fixed,
+            "translation" => Motion::Translation { velocity: vector("velocity")? },
+            "sine_translation" => {
+                let direction = vector("direction")?;
+                if direction.norm() == 0.0 {
+                    return Err(PyValueError::new_err(format!("motions[{k}].direction: must not be zero")));
+                }
+                Motion::SineTranslation {
+                    direction: direction.normalize(),
+                    amplitude: motion_real(spec, "amplitude", k)?,
+                    period: period()?,
+                    phase: motion_real(spec, "phase", k)?,
+                }
+            }
+            "sine_rotation" => Motion::SineRotation {
+                centre: vector("centre")?,
+                axis: axis()?,
+                amplitude: motion_real(spec, "amplitude", k)?,
+                period: period()?,
+                phase: motion_real(spec, "phase", k)?,
+            },
+            "prescribed" => {
+                let function: Py<PyAny> =
+                    spec.get_item("function")?.ok_or_else(|| PyValueError::new_err(format!("motions[{k}]: function is missing")))?.unbind();
+                let rotates: bool = spec.get_item("rotates")?.map(|r| r.extract()).transpose()?.unwrap_or(false);
+                Motion::Prescribed { centre: vector("centre")?, axis: axis()?, function: python_pose_function::<D>(function, rotates) }
+            }
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "motions[{k}].type: unknown motion {other:?}; expected 'fixed', 'translation', 'sine_translation', 'sine_rotation' or 'prescribed'"
+                )))
+            }
+        };
+        out.push(motion);
+    }
+    Ok(out)
+}
+
+/// A Python function of time as a pose: it returns (displacement (D,) [m],
+/// velocity (D,) [m/s]), and, for a body that turns, also the angle [rad]
+/// and the angular velocity [rad/s]. Called once per step with the GIL
+/// (the step loop runs without it, on a worker thread).
+fn python_pose_function<const D: usize>(function: Py<PyAny>, rotates: bool) -> PoseFunction<D> {
+    Arc::new(move |t: f64| -> Result<Pose<D>, String> {
+        Python::attach(|py| {
+            let expected = if rotates {
+                format!("a tuple (displacement ({D},) [m], velocity ({D},) [m/s], angle [rad], angular velocity [rad/s])")
+            } else {
+                format!("a pair (displacement ({D},) [m], velocity ({D},) [m/s])")
+            };
+            let result = function.bind(py).call1((t,)).map_err(|e| {
+                format!("the function raised {}: {}", e.get_type(py).name().map(|n| n.to_string()).unwrap_or_default(), e.value(py))
+            })?;
+            let wrong = || format!("the function returned {}; expected {expected}", describe(&result));
+            let items: Vec<Bound<'_, PyAny>> = result.try_iter().map_err(|_| wrong())?.collect::<PyResult<_>>().map_err(|_| wrong())?;
+            if items.len() != if rotates { 4 } else { 2 } {
+                return Err(wrong());
+            }
+            let vector = |o: &Bound<'_, PyAny>| -> Result<SVector<f64, D>, String> {
+                let v: Vec<f64> = o.extract().map_err(|_| wrong())?;
+                if v.len() != D {
+                    return Err(wrong());
+                }
+                Ok(SVector::from_column_slice(&v))
+            };
+            let number = |o: &Bound<'_, PyAny>| -> Result<f64, String> { o.extract::<f64>().map_err(|_| wrong()) };
+            let mut pose = Pose { offset: vector(&items[0])?, velocity: vector(&items[1])?, ..Pose::rest() };
+            if rotates {
+                pose.angle = number(&items[2])?;
+                pose.omega = number(&items[3])?;
+            }
+            Ok(pose)
+        })
+    })
 }
 
 /// A weakly compressible SPH simulation in 2D or 3D (from the shape of `positions`).
@@ -248,8 +384,11 @@ fn parse<T>(name: &str, value: &str, parse: fn(&str) -> Option<T>, allowed: &str
 #[pymethods]
 impl PySimulation {
     /// `settings`: every solver setting by name (see `settings()`); None keeps a default.
+    /// `bodies` (N,) int64, the wall body of each particle (-1: none) and
+    /// `motions`, one dict per body (see `sphflow.motion`).
     #[new]
-    #[pyo3(signature = (positions, velocities, masses, densities, kinds, **settings))]
+    #[pyo3(signature = (positions, velocities, masses, densities, kinds, *, bodies = None, motions = None, **settings))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         positions: PyReadonlyArray2<'_, f64>,
@@ -257,8 +396,20 @@ impl PySimulation {
         masses: PyReadonlyArray1<'_, f64>,
         densities: PyReadonlyArray1<'_, f64>,
         kinds: PyReadonlyArray1<'_, i64>,
+        bodies: Option<PyReadonlyArray1<'_, i64>>,
+        motions: Option<Bound<'_, PyList>>,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PySimulation> {
+        let bodies = bodies
+            .map(|b| {
+                b.as_array()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| i32::try_from(v).map_err(|_| PyValueError::new_err(format!("bodies: row {i} is {v}, out of range"))))
+                    .collect::<PyResult<Vec<i32>>>()
+            })
+            .transpose()?;
+        let motions = motions.as_ref();
         let masses = masses.as_array().to_vec();
         let densities = densities.as_array().to_vec();
         let kinds = kinds
@@ -271,8 +422,12 @@ impl PySimulation {
             .collect::<PyResult<Vec<Kind>>>()?;
         let dim = positions.as_array().ncols();
         let inner: Box<dyn AnySimulation> = match dim {
-            2 => Box::new(build::<2>(settings, &positions, &velocities, masses, densities, kinds)?.map_err(|e| to_py_err(py, e))?),
-            3 => Box::new(build::<3>(settings, &positions, &velocities, masses, densities, kinds)?.map_err(|e| to_py_err(py, e))?),
+            2 => Box::new(
+                build::<2>(settings, &positions, &velocities, masses, densities, kinds, bodies, motions)?.map_err(|e| to_py_err(py, e))?,
+            ),
+            3 => Box::new(
+                build::<3>(settings, &positions, &velocities, masses, densities, kinds, bodies, motions)?.map_err(|e| to_py_err(py, e))?,
+            ),
             _ => return Err(PyValueError::new_err(format!("positions: expected shape (N, 2) or (N, 3), got (N, {dim})"))),
         };
         Ok(PySimulation { inner })
@@ -312,13 +467,19 @@ impl PySimulation {
     }
 
     /// The simulation a `state()` dict continues, with the settings it ran with.
+    /// `motions`: those of the bodies it was made with, as dicts (None: no bodies).
     #[staticmethod]
-    #[pyo3(signature = (state, **settings))]
-    fn restore(py: Python<'_>, state: &Bound<'_, PyDict>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<PySimulation> {
+    #[pyo3(signature = (state, *, motions = None, **settings))]
+    fn restore(
+        py: Python<'_>,
+        state: &Bound<'_, PyDict>,
+        motions: Option<Bound<'_, PyList>>,
+        settings: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PySimulation> {
         let dim: usize = item(state, "dim")?.extract().map_err(|_| PyValueError::new_err("checkpoint: dim must be 2 or 3"))?;
         let inner: Box<dyn AnySimulation> = match dim {
-            2 => Box::new(restore::<2>(py, state, settings)?),
-            3 => Box::new(restore::<3>(py, state, settings)?),
+            2 => Box::new(restore::<2>(py, state, motions.as_ref(), settings)?),
+            3 => Box::new(restore::<3>(py, state, motions.as_ref(), settings)?),
             _ => return Err(PyValueError::new_err(format!("checkpoint: dim must be 2 or 3, got {dim}"))),
         };
         Ok(PySimulation { inner })
@@ -487,6 +648,12 @@ fn checkpoint_dict<'py, const D: usize>(py: Python<'py>, c: &Checkpoint<D>) -> P
     d.set_item("wall_s", s.wall_seconds)?;
     let ph = &s.phases;
     d.set_item("phase_s", (ph.begin, ph.neighbors, ph.records, ph.pairs, ph.end, ph.shifting))?;
+    let b = &c.bodies;
+    d.set_item("body_of", b.body_of.clone().into_pyarray(py))?;
+    d.set_item("body_reference", matrix_of(py, &b.reference)?)?;
+    let poses: Vec<Vec<f64>> =
+        b.poses.iter().map(|p| p.offset.iter().chain(p.velocity.iter()).copied().chain([p.angle, p.omega]).collect()).collect();
+    d.set_item("body_poses", poses)?;
     Ok(d)
 }
 
@@ -494,7 +661,12 @@ fn item<'py>(state: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny
     state.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("checkpoint: {key} is missing")))
 }
 
-fn restore<const D: usize>(py: Python<'_>, state: &Bound<'_, PyDict>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<Simulation<D>> {
+fn restore<const D: usize>(
+    py: Python<'_>,
+    state: &Bound<'_, PyDict>,
+    motions: Option<&Bound<'_, PyList>>,
+    settings: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Simulation<D>> {
     fn bad(key: &str) -> impl Fn(PyErr) -> PyErr + '_ {
         move |e| PyValueError::new_err(format!("checkpoint: {key}: {e}"))
     }
@@ -518,6 +690,23 @@ fn restore<const D: usize>(py: Python<'_>, state: &Bound<'_, PyDict>, settings: 
     let (dt_min, dt_max): (f64, f64) = item(state, "dt_range")?.extract().map_err(bad("dt_range"))?;
     let (begin, neighbors, records, pairs, end, shifting): (f64, f64, f64, f64, f64, f64) =
         item(state, "phase_s")?.extract().map_err(bad("phase_s"))?;
+    let body_codes: PyReadonlyArray1<'_, i32> = item(state, "body_of")?.extract().map_err(bad("body_of"))?;
+    let body_of = body_codes.as_array().to_vec();
+    let pose_rows: Vec<Vec<f64>> = item(state, "body_poses")?.extract().map_err(bad("body_poses"))?;
+    let poses = pose_rows
+        .iter()
+        .map(|r| {
+            if r.len() != 2 * D + 2 {
+                return Err(PyValueError::new_err(format!("checkpoint: body_poses: expected rows of {} numbers", 2 * D + 2)));
+            }
+            Ok(Pose {
+                offset: SVector::from_column_slice(&r[..D]),
+                velocity: SVector::from_column_slice(&r[D..2 * D]),
+                angle: r[2 * D],
+                omega: r[2 * D + 1],
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
     let checkpoint = Checkpoint {
         particles: Particles {
             pos: vectors("pos")?,
@@ -545,9 +734,11 @@ fn restore<const D: usize>(py: Python<'_>, state: &Bound<'_, PyDict>, settings: 
             wall_seconds: number("wall_s")?,
             phases: PhaseSeconds { begin, neighbors, records, pairs, end, shifting },
         },
+        bodies: BodyState { body_of, reference: vectors("body_reference")?, poses },
     };
     let config = config_of::<D>(settings)?.map_err(|e| to_py_err(py, e))?;
-    Simulation::restore(config, checkpoint).map_err(|e| to_py_err(py, e))
+    let motions = motions.map(motions_of::<D>).transpose()?.unwrap_or_default();
+    Simulation::restore_with(config, checkpoint, motions).map_err(|e| to_py_err(py, e))
 }
 
 fn kernel_for(kernel: &str, h: f64, dim: usize) -> PyResult<Kernel> {

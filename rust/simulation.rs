@@ -10,6 +10,7 @@ use crate::divergence::{self, Bounds, Limits, StepStats};
 use crate::error::SimError;
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
+use crate::motion::{Bodies, BodyState, Motion};
 use crate::neighbors::CellGrid;
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
@@ -64,6 +65,8 @@ pub struct Checkpoint<const D: usize> {
     pub wall_speed: f64,
     pub last: StepStats,
     pub stats: RunStats,
+    /// The wall bodies' particles and poses (empty without bodies).
+    pub bodies: BodyState<D>,
 }
 
 pub struct Simulation<const D: usize> {
@@ -82,8 +85,10 @@ pub struct Simulation<const D: usize> {
     /// The positions at the last sort, from which the grid, stripes and pair
     /// list were built: a checkpoint rebuilds those from these, bit for bit.
     sorted_pos: Vec<SVector<f64, D>>,
-    /// Largest wall speed (walls move at constant velocity) [m/s].
+    /// Largest speed of a wall without a body (those move at constant velocity) [m/s].
     wall_speed: f64,
+    /// Wall bodies with prescribed motion.
+    bodies: Bodies<D>,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -113,6 +118,22 @@ impl<const D: usize> Simulation<D> {
         rho: Vec<f64>,
         kind: Vec<Kind>,
     ) -> Result<Simulation<D>, SimError> {
+        Simulation::with_bodies(config, pos, vel, mass, rho, kind, None)
+    }
+
+    /// `new` with wall bodies: the body of each particle (-1: none) and one
+    /// motion per body. Body particles take their positions and velocities
+    /// from their motion at t = 0; walls without a body keep their velocity.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_bodies(
+        config: Config<D>,
+        mut pos: Vec<SVector<f64, D>>,
+        mut vel: Vec<SVector<f64, D>>,
+        mass: Vec<f64>,
+        rho: Vec<f64>,
+        kind: Vec<Kind>,
+        bodies: Option<(Vec<i32>, Vec<Motion<D>>)>,
+    ) -> Result<Simulation<D>, SimError> {
         config.validate()?;
         let n = pos.len();
         if n == 0 {
@@ -133,6 +154,17 @@ impl<const D: usize> Simulation<D> {
         check_finite_vectors("velocities", &vel)?;
         check_positive("masses", &mass)?;
         check_positive("densities", &rho)?;
+        let id: Vec<u32> = (0..n as u32).collect();
+        let (bodies, vel_pred) = match bodies {
+            None => (Bodies::none(), vel.clone()),
+            Some((body_of, motions)) => {
+                let mut bodies = Bodies::new(body_of, motions, pos.clone(), &kind)?;
+                // Called here, not in the pool: a Python motion needs the GIL this thread holds.
+                let mut vel_pred = vel.clone();
+                bodies.move_to(0.0, &mut pos, &mut vel, &mut vel_pred, &id)?;
+                (bodies, vel_pred)
+            }
+        };
         for (i, x) in pos.iter().enumerate() {
             for d in 0..D {
                 if x[d] < config.domain_lo[d] || x[d] >= config.domain_hi[d] {
@@ -149,9 +181,8 @@ impl<const D: usize> Simulation<D> {
             }
         }
 
-        let wall_speed = vel.iter().zip(&kind).filter(|(_, k)| **k == Kind::Wall).map(|(v, _)| v.norm()).fold(0.0, f64::max);
-        let id = (0..n as u32).collect();
-        let (vel_pred, rho_pred) = (vel.clone(), rho.clone());
+        let wall_speed = (0..n).filter(|&i| kind[i] == Kind::Wall && !bodies.has_body(i)).map(|i| vel[i].norm()).fold(0.0, f64::max);
+        let rho_pred = rho.clone();
         let stats = RunStats {
             n_steps: 0,
             n_neighbor_builds: 0,
@@ -173,8 +204,9 @@ impl<const D: usize> Simulation<D> {
             wall_speed,
             last: StepStats::default(),
             stats,
+            bodies: BodyState::default(),
         };
-        let mut sim = Simulation::assemble(config, state)?;
+        let mut sim = Simulation::assemble(config, state, bodies)?;
         sim.in_pool(|s| {
             s.sort_by_cell();
             s.check_overlap()?;
@@ -198,7 +230,7 @@ impl<const D: usize> Simulation<D> {
 
     /// The simulation around a state: the model, the grid and the thread
     /// pool (the neighbour lists are left to the caller).
-    fn assemble(config: Config<D>, state: Checkpoint<D>) -> Result<Simulation<D>, SimError> {
+    fn assemble(config: Config<D>, state: Checkpoint<D>, bodies: Bodies<D>) -> Result<Simulation<D>, SimError> {
         let n = state.particles.len();
         let model = ForceModel::new(&config, Isa::detect());
         let kernel = model.kernel;
@@ -217,7 +249,7 @@ impl<const D: usize> Simulation<D> {
             .num_threads(config.threads.unwrap_or(0))
             .build()
             .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
-        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats } = state;
+        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _ } = state;
         Ok(Simulation {
             config,
             model,
@@ -229,6 +261,7 @@ impl<const D: usize> Simulation<D> {
             moved,
             sorted_pos,
             wall_speed,
+            bodies,
             acc,
             drho,
             vel_pred,
@@ -257,6 +290,7 @@ impl<const D: usize> Simulation<D> {
             wall_speed: self.wall_speed,
             last: self.last,
             stats: self.stats,
+            bodies: self.bodies.state.clone(),
         }
     }
 
@@ -265,6 +299,12 @@ impl<const D: usize> Simulation<D> {
     /// pair list are rebuilt from the positions of the last sort, in which
     /// the particles are already in cell order.
     pub fn restore(config: Config<D>, state: Checkpoint<D>) -> Result<Simulation<D>, SimError> {
+        Simulation::restore_with(config, state, Vec::new())
+    }
+
+    /// `restore` of a checkpoint with wall bodies, given their motions again
+    /// (the ones it was made with).
+    pub fn restore_with(config: Config<D>, mut state: Checkpoint<D>, motions: Vec<Motion<D>>) -> Result<Simulation<D>, SimError> {
         config.validate()?;
         let n = state.particles.len();
         if n == 0 {
@@ -302,7 +342,12 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("sorted_pos row {i} lies outside the domain of the settings")));
             }
         }
-        let mut sim = Simulation::assemble(config, state)?;
+        let mut kind_by_id = vec![Kind::Fluid; p.id.len()];
+        for (row, &i) in p.id.iter().enumerate() {
+            kind_by_id[i as usize] = p.kind[row];
+        }
+        let bodies = Bodies::restore(std::mem::take(&mut state.bodies), motions, &kind_by_id)?;
+        let mut sim = Simulation::assemble(config, state, bodies)?;
         let identity = sim.in_pool(|s| {
             s.grid.sort(&s.sorted_pos, &mut s.order);
             if s.order.iter().enumerate().any(|(k, &i)| i as usize != k) {
@@ -480,11 +525,17 @@ impl<const D: usize> Simulation<D> {
             (&self.config.domain_lo, &self.config.domain_hi),
             &self.config.periodic,
         );
+        // The bodies where the force evaluation sees them: at the end of the step.
+        let p = &mut self.particles;
+        let body_moved = self.bodies.move_to(time, &mut p.pos, &mut p.vel, &mut self.vel_pred, &p.id)?;
+        if !self.bodies.is_empty() {
+            integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
+        }
         // Stop before sorting a particle outside the grid into a border cell.
         divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
         clock.charge(&mut self.stats.phases.begin);
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
-        self.moved += dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed);
+        self.moved += (dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed)).max(body_moved);
         if self.skin_used_up() {
             self.sort_by_cell();
             clock.charge(&mut self.stats.phases.neighbors);

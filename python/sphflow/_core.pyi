@@ -41,6 +41,8 @@ class Simulation:
         densities: NDArray[np.float64],
         kinds: NDArray[np.int64],
         *,
+        bodies: Optional[NDArray[np.int64]] = None,
+        motions: Optional[list[dict[str, Any]]] = None,
         # BEGIN settings: generated from the core's declaration by `python -m sphflow.stubs`
         spacing: float,
         h: float,
@@ -71,7 +73,7 @@ class Simulation:
     def advance_to(self, t_end: float, max_steps: Optional[int] = None) -> None: ...
     def state(self) -> dict[str, Any]: ...
     @staticmethod
-    def restore(state: dict[str, Any], **settings: Any) -> Simulation: ...
+    def restore(state: dict[str, Any], *, motions: Optional[list[dict[str, Any]]] = None, **settings: Any) -> Simulation: ...
     @property
     def dim(self) -> int: ...
     @property

@@ -15,14 +15,16 @@ from . import _core
 from ._version import __version__
 from .config import SolverConfig
 from .io import atomic_path
+from .motion import Motion, motion_from_dict
 from .state import FLUID, WALL
 
 #: The version of the checkpoint layout (docs/checkpoints.md). A checkpoint
 #: of another version is refused: its arrays could mean something else.
-CHECKPOINT_FORMAT_VERSION = 1
+CHECKPOINT_FORMAT_VERSION = 2
 
 #: The state entries that are arrays (the rest are scalars, kept in the header).
-_STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred")
+_STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred", "body_of",
+                 "body_reference")
 
 DivergenceError = _core.DivergenceError
 
@@ -60,6 +62,12 @@ class Simulation:
         densities: (N,) [kg/m^3]
         kinds: (N,) integers, FLUID (0) or WALL (1)
         config: the solver settings
+        bodies: (N,) integers, the wall body of each particle (0, 1, ...; -1
+            for fluid and for walls without a body), or None
+        motions: one :mod:`sphflow.motion` motion per body (body k moves by
+            ``motions[k]``; its particles take their positions and
+            velocities from it at every step). Walls without a body keep
+            the velocity given in ``velocities``.
 
     Rows keep their order: every array read back is in the order given here.
     Bad input raises ValueError or TypeError naming the argument; a diverging
@@ -74,6 +82,8 @@ class Simulation:
         densities: ArrayLike,
         kinds: ArrayLike,
         config: SolverConfig,
+        bodies: Optional[ArrayLike] = None,
+        motions: Optional[list[Motion]] = None,
     ) -> None:
         if not isinstance(config, SolverConfig):
             raise TypeError(f"config: expected a SolverConfig, got {type(config).__name__}")
@@ -90,7 +100,9 @@ class Simulation:
             if arr.shape[0] != x.shape[0]:
                 raise ValueError(f"{name}: expected {x.shape[0]} rows like positions, got {arr.shape[0]}")
         self.config = config
-        self._sim = _core.Simulation(x, v, m, rho, k, **config.core_kwargs())
+        body_array, self.motions = check_bodies(bodies, motions, x.shape[0], x.shape[1])
+        specs = [mo._spec(x.shape[1]) for mo in self.motions] if body_array is not None else None
+        self._sim = _core.Simulation(x, v, m, rho, k, bodies=body_array, motions=specs, **config.core_kwargs())
 
     # Stepping (the GIL is released inside; Ctrl-C stops at a step boundary
     # within a fraction of a second, raising KeyboardInterrupt).
@@ -114,6 +126,7 @@ class Simulation:
             "format_version": CHECKPOINT_FORMAT_VERSION,
             "sphflow_version": __version__,
             "config": self.config.to_dict(),
+            "motions": [mo.to_dict() for mo in self.motions],
             "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS},
         }
         arrays = {k: state[k] for k in _STATE_ARRAYS}
@@ -123,13 +136,25 @@ class Simulation:
         return path
 
     @classmethod
-    def load(cls, path: os.PathLike | str, threads: Optional[int] = None) -> "Simulation":
+    def load(cls, path: os.PathLike | str, threads: Optional[int] = None, motions: Optional[list[Motion]] = None) -> "Simulation":
         """The simulation saved in ``path`` by :meth:`save`, with its settings
         (``threads``, if given, replaces the saved thread count: the results do
-        not depend on it). Raises ValueError naming the file if it is not a
+        not depend on it) and its bodies' motions (rebuilt from the file;
+        ``motions``, if given, replaces them: needed for a
+        :class:`~sphflow.motion.Prescribed` motion, whose Python function a
+        file cannot hold). Raises ValueError naming the file if it is not a
         readable checkpoint of this format version."""
         path = Path(path)
         header, arrays = read_checkpoint(path)
+        saved = header.get("motions", [])
+        if motions is None:
+            prescribed = [k for k, spec in enumerate(saved) if spec.get("type") == "prescribed"]
+            if prescribed:
+                raise ValueError(f"checkpoint {path}: motion {prescribed[0]} is a Prescribed Python function, which a checkpoint "
+                                 f"cannot hold; pass the motions again: Simulation.load(path, motions=[...])")
+            motions = [motion_from_dict(spec) for spec in saved]
+        elif len(motions) != len(saved):
+            raise ValueError(f"motions: the checkpoint {path} has {len(saved)} bodies, {len(motions)} motions were given")
         config = SolverConfig.from_dict(header["config"])
         if threads is not None:
             config = config.with_options(threads=threads)
@@ -137,8 +162,14 @@ class Simulation:
         state.update(arrays)
         sim = cls.__new__(cls)
         sim.config = config
+        sim.motions = list(motions)
+        dim = int(state["dim"])
+        for mo in sim.motions:
+            if not isinstance(mo, Motion):
+                raise TypeError(f"motions: expected sphflow.motion motions, got {mo!r}")
+        specs = [mo._spec(dim) for mo in sim.motions] if sim.motions else None
         try:
-            sim._sim = _core.Simulation.restore(state, **config.core_kwargs())
+            sim._sim = _core.Simulation.restore(state, motions=specs, **config.core_kwargs())
         except ValueError as err:
             raise ValueError(f"checkpoint {path}: {err}") from None
         return sim
@@ -201,6 +232,36 @@ class Simulation:
         sort and pair lists; records: per-particle part of the force evaluation; pairs:
         the pair loop; end: the closing half kicks; shifting)."""
         return self._sim.stats()
+
+
+def check_bodies(bodies: Optional[ArrayLike], motions: Optional[list[Motion]], n: int,
+                 dim: int) -> tuple[Optional[NDArray[np.int64]], list[Motion]]:
+    """``bodies`` as an (n,) int64 array (or None when there are no motions)
+    and ``motions`` as a list, checked against each other: TypeError or
+    ValueError naming the argument."""
+    motions = [] if motions is None else list(motions)
+    for k, mo in enumerate(motions):
+        if not isinstance(mo, Motion):
+            raise TypeError(f"motions[{k}]: expected a motion of sphflow.motion (Fixed, Translation, SineTranslation, "
+                            f"SineRotation, Prescribed), got {mo!r}")
+        try:
+            mo.check(dim)
+        except ValueError as err:
+            raise ValueError(f"motions[{k}]: {err}") from None
+    if bodies is None:
+        if motions:
+            raise ValueError(f"bodies: {len(motions)} motions were given without bodies (the body index of each particle)")
+        return None, []
+    array = np.asarray(bodies)
+    if array.dtype.kind not in "iu":
+        raise TypeError(f"bodies: expected an integer array (body index, -1 for none), got dtype {array.dtype}")
+    if array.shape != (n,):
+        raise ValueError(f"bodies: expected shape ({n},) like positions, got {array.shape}")
+    if not motions:
+        if np.any(array >= 0):
+            raise ValueError("motions: bodies were given without motions (one per body)")
+        return None, []
+    return np.ascontiguousarray(array, dtype=np.int64), motions
 
 
 def read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:

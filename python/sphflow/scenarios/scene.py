@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import SolverConfig
+from ..motion import Motion
 from ..simulation import Simulation
 from ..state import FLUID, WALL
 
@@ -30,6 +31,8 @@ class Scene:
     kinds: NDArray[np.uint8]
     config: SolverConfig
     params: dict[str, Any] = field(default_factory=dict)
+    bodies: Optional[NDArray[np.int32]] = None
+    motions: list[Motion] = field(default_factory=list)
 
     @property
     def dim(self) -> int:
@@ -50,4 +53,5 @@ class Scene:
             solver_options["threads"] = threads
         if solver_options:
             config = config.with_options(**solver_options)
-        return Simulation(self.positions, self.velocities, self.masses, self.densities, self.kinds, config)
+        return Simulation(self.positions, self.velocities, self.masses, self.densities, self.kinds, config, bodies=self.bodies,
+                          motions=self.motions)
