@@ -5,6 +5,7 @@ use nalgebra::SVector;
 
 use crate::error::SimError;
 use crate::kernel::{KernelKind, SUPPORT_PER_H};
+use crate::outside::OutsidePolicy;
 use crate::setting::{Named, Range};
 use crate::settings;
 
@@ -75,7 +76,7 @@ settings! {
         h: f64, unit "m", Range::Positive, Scene;
         /// Speed of sound at rest c0; at least 10 times the largest flow speed.
         c0: f64, unit "m/s", Range::Positive, Scene;
-        /// Lower corner of the domain box; a particle leaving it stops the run (on non-periodic axes).
+        /// Lower corner of the domain box; a fluid particle leaving it (on non-periodic axes) is taken out of the run or stops it (see outside).
         domain_lo: SVector<f64, D>, unit "m", Range::Any, Scene;
         /// Upper corner of the domain box; periodic axes have period hi - lo.
         domain_hi: SVector<f64, D>, unit "m", Range::Any, Scene;
@@ -115,6 +116,8 @@ settings! {
         fixed_dt: Option<f64> = None, unit "s", Range::Positive, Model;
         /// Allowed range of rho/rho0 (min, max); a fluid particle outside it stops the run.
         density_window: (f64, f64) = (0.7, 1.3), unit "-", Range::Positive, Model;
+        /// A fluid particle that leaves the domain: taken out of the computation and counted (remove), or the run stops (stop).
+        outside: OutsidePolicy = OutsidePolicy::Remove, unit "-", Range::Any, Model;
         /// Worker threads (unset: all cores). Results do not depend on it.
         threads: Option<usize> = None, unit "-", Range::AtLeast(1.0), Run;
     }

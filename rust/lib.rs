@@ -13,6 +13,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod motion;
 pub mod neighbors;
+pub mod outside;
 pub mod pair_list;
 pub mod particles;
 pub mod profile;

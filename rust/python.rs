@@ -23,6 +23,7 @@ use crate::error::SimError;
 use crate::kernel::{Kernel, KernelKind};
 use crate::motion::{BodyState, Motion, Pose, PoseFunction};
 use crate::neighbors;
+use crate::outside::Exits;
 use crate::particles::Kind;
 use crate::particles::Particles;
 use crate::profile::PhaseSeconds;
@@ -73,14 +74,24 @@ trait AnySimulation: Send + Sync {
     fn pressures(&self) -> Vec<f64>;
     fn masses(&self) -> Vec<f64>;
     fn kinds(&self) -> Vec<u8>;
+    /// The particles taken out: id, time, position, velocity, in the order they left.
+    fn exits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
 }
 
-fn flatten_by_id<const D: usize>(values: &[SVector<f64, D>], rows: &[usize]) -> Vec<f64> {
-    rows.iter().flat_map(|&r| values[r].iter().copied()).collect()
+/// Per-particle values by id over every particle the run started with:
+/// `live` for a particle in the run, `gone` for one taken out.
+fn by_slot<const D: usize, T>(sim: &Simulation<D>, live: impl Fn(usize) -> T, gone: impl Fn(usize) -> T) -> Vec<T> {
+    sim.slots_by_id()
+        .into_iter()
+        .map(|s| match s {
+            Ok(row) => live(row),
+            Err(k) => gone(k),
+        })
+        .collect()
 }
 
-fn by_id<T: Copy>(values: &[T], rows: &[usize]) -> Vec<T> {
-    rows.iter().map(|&r| values[r]).collect()
+fn flatten<const D: usize>(values: Vec<SVector<f64, D>>) -> Vec<f64> {
+    values.iter().flat_map(|v| v.iter().copied()).collect()
 }
 
 impl<const D: usize> AnySimulation for Simulation<D> {
@@ -88,7 +99,7 @@ impl<const D: usize> AnySimulation for Simulation<D> {
         D
     }
     fn len(&self) -> usize {
-        Simulation::len(self)
+        Simulation::n_total(self)
     }
     fn step(&mut self, n: u64, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
         Simulation::step_or_stop(self, n, stop)
@@ -106,27 +117,46 @@ impl<const D: usize> AnySimulation for Simulation<D> {
         Simulation::stats(self)
     }
     fn positions(&self) -> Vec<f64> {
-        flatten_by_id(&self.particles().pos, &self.particles().rows_by_id())
+        let (p, e) = (self.particles(), self.exits());
+        flatten(by_slot(self, |r| p.pos[r], |k| e.pos[k]))
     }
     fn velocities(&self) -> Vec<f64> {
-        flatten_by_id(&self.particles().vel, &self.particles().rows_by_id())
+        let (p, e) = (self.particles(), self.exits());
+        flatten(by_slot(self, |r| p.vel[r], |k| e.vel[k]))
     }
     fn accelerations(&self) -> Vec<f64> {
-        flatten_by_id(self.accelerations(), &self.particles().rows_by_id())
+        let acc = self.accelerations();
+        flatten(by_slot(self, |r| acc[r], |_| SVector::zeros()))
     }
     fn densities(&self) -> Vec<f64> {
-        by_id(&self.particles().rho, &self.particles().rows_by_id())
+        let (p, e) = (self.particles(), self.exits());
+        by_slot(self, |r| p.rho[r], |k| e.rho[k])
     }
     fn pressures(&self) -> Vec<f64> {
-        by_id(&Simulation::pressures(self), &self.particles().rows_by_id())
+        let (p, e) = (self.particles(), self.exits());
+        by_slot(self, |r| self.pressure_at(p.rho[r]), |k| self.pressure_at(e.rho[k]))
     }
     fn masses(&self) -> Vec<f64> {
-        by_id(&self.particles().mass, &self.particles().rows_by_id())
+        let (p, e) = (self.particles(), self.exits());
+        by_slot(self, |r| p.mass[r], |k| e.mass[k])
     }
     fn kinds(&self) -> Vec<u8> {
-        self.particles().rows_by_id().iter().map(|&r| self.particles().kind[r] as u8).collect()
+        let p = self.particles();
+        by_slot(self, |r| p.kind[r] as u8, |_| OUTSIDE)
+    }
+    fn exits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let e = self.exits();
+        let d = PyDict::new(py);
+        d.set_item("id", e.id.clone().into_pyarray(py))?;
+        d.set_item("time", e.time.clone().into_pyarray(py))?;
+        d.set_item("position", matrix_of(py, &e.pos)?)?;
+        d.set_item("velocity", matrix_of(py, &e.vel)?)?;
+        Ok(d)
     }
 }
+
+/// The kind code of a particle taken out of the run (outputs only: never in the core's arrays).
+const OUTSIDE: u8 = 2;
 
 fn rows<const D: usize>(name: &str, array: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<SVector<f64, D>>> {
     let view = array.as_array();
@@ -562,9 +592,17 @@ impl PySimulation {
         self.inner.masses().into_pyarray(py)
     }
 
-    /// Kinds (N,): 0 fluid, 1 wall.
+    /// Kinds (N,): 0 fluid, 1 wall, 2 taken out of the run (left the domain).
     fn kinds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         self.inner.kinds().into_pyarray(py)
+    }
+
+    /// The fluid particles taken out of the run (left the domain), in the
+    /// order they left: a dict of id (M,) uint32, time (M,) [s] (the end of
+    /// the step after which each was outside), position (M, dim) [m] and
+    /// velocity (M, dim) [m/s] as each left.
+    fn exits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.inner.exits(py)
     }
 }
 
@@ -654,6 +692,13 @@ fn checkpoint_dict<'py, const D: usize>(py: Python<'py>, c: &Checkpoint<D>) -> P
     let poses: Vec<Vec<f64>> =
         b.poses.iter().map(|p| p.offset.iter().chain(p.velocity.iter()).copied().chain([p.angle, p.omega]).collect()).collect();
     d.set_item("body_poses", poses)?;
+    let e = &c.exits;
+    d.set_item("out_id", e.id.clone().into_pyarray(py))?;
+    d.set_item("out_time", e.time.clone().into_pyarray(py))?;
+    d.set_item("out_pos", matrix_of(py, &e.pos)?)?;
+    d.set_item("out_vel", matrix_of(py, &e.vel)?)?;
+    d.set_item("out_rho", e.rho.clone().into_pyarray(py))?;
+    d.set_item("out_mass", e.mass.clone().into_pyarray(py))?;
     Ok(d)
 }
 
@@ -686,6 +731,7 @@ fn restore<const D: usize>(
         .map(|&k| Kind::from_code(k as i64).ok_or_else(|| PyValueError::new_err(format!("checkpoint: kind {k} is neither fluid nor wall"))))
         .collect::<PyResult<Vec<Kind>>>()?;
     let ids: PyReadonlyArray1<'_, u32> = item(state, "id")?.extract().map_err(bad("id"))?;
+    let out_ids: PyReadonlyArray1<'_, u32> = item(state, "out_id")?.extract().map_err(bad("out_id"))?;
     let (v_max, a_max, rho_max, density_deviation): (f64, f64, f64, f64) = item(state, "last_step")?.extract().map_err(bad("last_step"))?;
     let (dt_min, dt_max): (f64, f64) = item(state, "dt_range")?.extract().map_err(bad("dt_range"))?;
     let (begin, neighbors, records, pairs, end, shifting): (f64, f64, f64, f64, f64, f64) =
@@ -735,6 +781,14 @@ fn restore<const D: usize>(
             phases: PhaseSeconds { begin, neighbors, records, pairs, end, shifting },
         },
         bodies: BodyState { body_of, reference: vectors("body_reference")?, poses },
+        exits: Exits {
+            id: out_ids.as_array().to_vec(),
+            time: scalars("out_time")?,
+            pos: vectors("out_pos")?,
+            vel: vectors("out_vel")?,
+            rho: scalars("out_rho")?,
+            mass: scalars("out_mass")?,
+        },
     };
     let config = config_of::<D>(settings)?.map_err(|e| to_py_err(py, e))?;
     let motions = motions.map(motions_of::<D>).transpose()?.unwrap_or_default();
@@ -951,6 +1005,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DivergenceError", m.py().get_type::<DivergenceError>())?;
     m.add("FLUID", Kind::Fluid as u8)?;
     m.add("WALL", Kind::Wall as u8)?;
+    m.add("OUTSIDE", OUTSIDE)?;
     m.add("SUPPORT_PER_H", crate::kernel::SUPPORT_PER_H)?;
     Ok(())
 }

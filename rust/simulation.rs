@@ -7,11 +7,12 @@ use rayon::prelude::*;
 
 use crate::config::{Config, DensityMethod};
 use crate::divergence::{self, Bounds, Limits, StepStats};
-use crate::error::SimError;
+use crate::error::{DivergenceReason, SimError};
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
 use crate::motion::{Bodies, BodyState, Motion};
 use crate::neighbors::CellGrid;
+use crate::outside::{self, Exits, OutsidePolicy};
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
 use crate::profile::{Lap, PhaseSeconds};
@@ -67,6 +68,8 @@ pub struct Checkpoint<const D: usize> {
     pub stats: RunStats,
     /// The wall bodies' particles and poses (empty without bodies).
     pub bodies: BodyState<D>,
+    /// The particles taken out of the run (ids not in `particles`).
+    pub exits: Exits<D>,
 }
 
 pub struct Simulation<const D: usize> {
@@ -89,6 +92,8 @@ pub struct Simulation<const D: usize> {
     wall_speed: f64,
     /// Wall bodies with prescribed motion.
     bodies: Bodies<D>,
+    /// Fluid particles that left the domain, out of the computation.
+    exits: Exits<D>,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -205,6 +210,7 @@ impl<const D: usize> Simulation<D> {
             last: StepStats::default(),
             stats,
             bodies: BodyState::default(),
+            exits: Exits::default(),
         };
         let mut sim = Simulation::assemble(config, state, bodies)?;
         sim.in_pool(|s| {
@@ -249,7 +255,7 @@ impl<const D: usize> Simulation<D> {
             .num_threads(config.threads.unwrap_or(0))
             .build()
             .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
-        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _ } = state;
+        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _, exits } = state;
         Ok(Simulation {
             config,
             model,
@@ -262,6 +268,7 @@ impl<const D: usize> Simulation<D> {
             sorted_pos,
             wall_speed,
             bodies,
+            exits,
             acc,
             drho,
             vel_pred,
@@ -291,6 +298,7 @@ impl<const D: usize> Simulation<D> {
             last: self.last,
             stats: self.stats,
             bodies: self.bodies.state.clone(),
+            exits: self.exits.clone(),
         }
     }
 
@@ -328,10 +336,17 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("{name} has {len} rows, pos has {n}")));
             }
         }
-        let mut seen = vec![false; n];
-        for &i in &p.id {
-            if (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true) {
-                return Err(SimError::invalid("checkpoint", &format!("id is not a permutation of 0..{n}")));
+        if !state.exits.is_consistent() {
+            return Err(SimError::invalid("checkpoint", "the arrays of the particles taken out differ in length"));
+        }
+        let n_total = n + state.exits.len();
+        let mut seen = vec![false; n_total];
+        for &i in p.id.iter().chain(&state.exits.id) {
+            if (i as usize) >= n_total || std::mem::replace(&mut seen[i as usize], true) {
+                return Err(SimError::invalid(
+                    "checkpoint",
+                    &format!("the ids (live and taken out) are not a permutation of 0..{n_total}"),
+                ));
             }
         }
         check_finite_vectors("checkpoint sorted_pos", &state.sorted_pos)?;
@@ -342,7 +357,8 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("sorted_pos row {i} lies outside the domain of the settings")));
             }
         }
-        let mut kind_by_id = vec![Kind::Fluid; p.id.len()];
+        // Particles taken out were fluid.
+        let mut kind_by_id = vec![Kind::Fluid; n_total];
         for (row, &i) in p.id.iter().enumerate() {
             kind_by_id[i as usize] = p.kind[row];
         }
@@ -531,12 +547,24 @@ impl<const D: usize> Simulation<D> {
         if !self.bodies.is_empty() {
             integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
         }
-        // Stop before sorting a particle outside the grid into a border cell.
-        divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
+        // Stop (or take out the fluid that left) before sorting a particle
+        // outside the grid into a border cell.
+        let mut taken_out = 0;
+        match divergence::verdict(&self.particles, &bounds, drifted, step, time) {
+            Err(SimError::Diverged(d)) if d.reason == DivergenceReason::LeftDomain && self.config.outside == OutsidePolicy::Remove => {
+                taken_out = self.take_out_leavers(time);
+                // Whatever else is wrong (a wall outside, a density out of its window) still stops the run.
+                divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
+            }
+            other => {
+                other?;
+            }
+        }
         clock.charge(&mut self.stats.phases.begin);
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
         self.moved += (dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed)).max(body_moved);
-        if self.skin_used_up() {
+        // Taking particles out renumbers the rows: the lists are rebuilt.
+        if taken_out > 0 || self.skin_used_up() {
             self.sort_by_cell();
             clock.charge(&mut self.stats.phases.neighbors);
         }
@@ -568,6 +596,50 @@ impl<const D: usize> Simulation<D> {
         s.dt_max = if s.dt_max.is_nan() { dt } else { s.dt_max.max(dt) };
         s.max_density_deviation = s.max_density_deviation.max(self.last.density_deviation);
         Ok(())
+    }
+
+    /// Take the fluid particles outside the domain out of the computation,
+    /// leaving at `time`; returns how many.
+    fn take_out_leavers(&mut self, time: f64) -> usize {
+        let (lo, hi, periodic) = (self.config.domain_lo, self.config.domain_hi, self.config.periodic);
+        let out: Vec<bool> = self.particles.pos.par_iter().map(|x| outside::is_outside(x, &lo, &hi, &periodic)).collect();
+        let count = outside::take_out(
+            &mut self.particles,
+            &out,
+            &mut [&mut self.vel_pred, &mut self.acc, &mut self.sorted_pos],
+            &mut [&mut self.rho_pred, &mut self.drho],
+            &mut self.exits,
+            time,
+        );
+        self.records.truncate(self.particles.len());
+        count
+    }
+
+    /// The particles taken out of the run, in the order they left.
+    pub fn exits(&self) -> &Exits<D> {
+        &self.exits
+    }
+
+    /// Every particle the run started with, live or taken out.
+    pub fn n_total(&self) -> usize {
+        self.particles.len() + self.exits.len()
+    }
+
+    /// Where each particle is, by id: `Ok(row)` of `particles()`, or `Err(k)` of `exits()`.
+    pub fn slots_by_id(&self) -> Vec<Result<usize, usize>> {
+        let mut slots = vec![Err(usize::MAX); self.n_total()];
+        for (row, &i) in self.particles.id.iter().enumerate() {
+            slots[i as usize] = Ok(row);
+        }
+        for (k, &i) in self.exits.id.iter().enumerate() {
+            slots[i as usize] = Err(k);
+        }
+        slots
+    }
+
+    /// The pressure [Pa] of the equation of state at density rho [kg/m^3].
+    pub fn pressure_at(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
     }
 
     /// Particle shifting after the step, with the records of this step's force pass.

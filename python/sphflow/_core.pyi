@@ -9,10 +9,11 @@ from typing import Any, Literal, Optional, Sequence, final
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Simulation", "kernel_w", "kernel_dw", "neighbor_pairs", "settings", "check_settings", "tait_pressure", "tait_density", "DivergenceError", "FLUID", "WALL", "SUPPORT_PER_H"]
+__all__ = ["Simulation", "kernel_w", "kernel_dw", "neighbor_pairs", "settings", "check_settings", "tait_pressure", "tait_density", "DivergenceError", "FLUID", "WALL", "OUTSIDE", "SUPPORT_PER_H"]
 
 FLUID: int
 WALL: int
+OUTSIDE: int
 SUPPORT_PER_H: float
 
 class DivergenceError(RuntimeError):
@@ -66,6 +67,7 @@ class Simulation:
         force_factor: Optional[float] = ...,
         fixed_dt: Optional[float] = ...,
         density_window: Optional[tuple[float, float]] = ...,
+        outside: Optional[Literal['remove', 'stop']] = ...,
         threads: Optional[int] = ...,
         # END settings
     ) -> Simulation: ...
@@ -92,6 +94,7 @@ class Simulation:
     def pressures(self) -> NDArray[np.float64]: ...
     def masses(self) -> NDArray[np.float64]: ...
     def kinds(self) -> NDArray[np.uint8]: ...
+    def exits(self) -> dict[str, Any]: ...
 
 def kernel_w(r: NDArray[np.float64], h: float, dim: int, kernel: str = "wendland_c2") -> NDArray[np.float64]: ...
 def kernel_dw(r: NDArray[np.float64], h: float, dim: int, kernel: str = "wendland_c2") -> NDArray[np.float64]: ...

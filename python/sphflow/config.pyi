@@ -43,7 +43,7 @@ class SolverConfig:
     h: float
     #: Speed of sound at rest c0; at least 10 times the largest flow speed [m/s]; default required; > 0.
     c0: float
-    #: Lower corner of the domain box; a particle leaving it stops the run (on non-periodic axes) [m]; default required.
+    #: Lower corner of the domain box; a fluid particle leaving it (on non-periodic axes) is taken out of the run or stops it (see outside) [m]; default required.
     domain_lo: tuple[float, ...]
     #: Upper corner of the domain box; periodic axes have period hi - lo [m]; default required.
     domain_hi: tuple[float, ...]
@@ -81,6 +81,8 @@ class SolverConfig:
     fixed_dt: Optional[float] = None
     #: Allowed range of rho/rho0 (min, max); a fluid particle outside it stops the run [-]; default (0.7, 1.3); > 0.
     density_window: tuple[float, float] = (0.7, 1.3)
+    #: A fluid particle that leaves the domain: taken out of the computation and counted (remove), or the run stops (stop); default 'remove'; one of remove, stop.
+    outside: Literal['remove', 'stop'] = 'remove'
     #: Worker threads (unset: all cores). Results do not depend on it [-]; default unset; >= 1.
     threads: Optional[int] = None
     notes: dict[str, Any] = ...

@@ -133,8 +133,9 @@ class ParticleFigure:
         fluid = kinds == 0
         field, covered = splat(xz[fluid], values[fluid], self.spacing, self.extent)
         self.fluid.set_data(np.ma.masked_array(field, mask=~covered))
-        if np.any(~fluid):
-            _, wall_covered = splat(xz[~fluid], None, self.spacing, self.extent)
+        wall = kinds == 1  # not the particles taken out of the run (kind 2)
+        if np.any(wall):
+            _, wall_covered = splat(xz[wall], None, self.spacing, self.extent)
             self.walls.set_data(np.ma.masked_array(np.ones(wall_covered.shape), mask=~wall_covered))
         self.ax.set_title(title)
         return self.fig

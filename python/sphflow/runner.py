@@ -323,6 +323,13 @@ def _progress_bar(t_end: float, name: str, enabled: bool, start: float = 0.0):
                 bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]")
 
 
+def outside_list(sim: Simulation) -> list[dict[str, Any]]:
+    """The summary's list of the particles that left the domain: {id, t [s]}, by time then id."""
+    exits = sim.exits()
+    rows = sorted(zip(exits["time"].tolist(), exits["id"].tolist()))
+    return [{"id": int(i), "t": float(t)} for t, i in rows]
+
+
 def _summary(info: dict[str, Any], sim: Simulation, t_end: float, status: str, error: Optional[str], elapsed: float,
              n_frames: int) -> dict[str, Any]:
     stats = sim.stats()
@@ -350,6 +357,8 @@ def _summary(info: dict[str, Any], sim: Simulation, t_end: float, status: str, e
         "dt_min": stats["dt_min"],
         "dt_max": stats["dt_max"],
         "max_density_deviation": stats["max_density_deviation"],
+        "n_outside": sim.n_outside,
+        "outside": outside_list(sim),
         "n_frames": n_frames,
         "threads": sim.config.threads or os.cpu_count(),
         "machine": {"platform": platform.platform(), "processor": platform.processor(), "cpus": os.cpu_count()},

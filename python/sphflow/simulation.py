@@ -20,11 +20,11 @@ from .state import FLUID, WALL
 
 #: The version of the checkpoint layout (docs/checkpoints.md). A checkpoint
 #: of another version is refused: its arrays could mean something else.
-CHECKPOINT_FORMAT_VERSION = 2
+CHECKPOINT_FORMAT_VERSION = 3
 
 #: The state entries that are arrays (the rest are scalars, kept in the header).
 _STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred", "body_of",
-                 "body_reference")
+                 "body_reference", "out_id", "out_time", "out_pos", "out_vel", "out_rho", "out_mass")
 
 DivergenceError = _core.DivergenceError
 
@@ -70,6 +70,11 @@ class Simulation:
             the velocity given in ``velocities``.
 
     Rows keep their order: every array read back is in the order given here.
+    A fluid particle that leaves the domain (on a non-periodic axis) is taken
+    out of the computation with the default setting ``outside="remove"``:
+    its rows then hold its state as it left, its kind is OUTSIDE (2), and
+    :meth:`exits` lists it with the time it left (``outside="stop"`` stops
+    the run with a DivergenceError instead).
     Bad input raises ValueError or TypeError naming the argument; a diverging
     run raises DivergenceError naming the step, time and worst particle.
     """
@@ -222,8 +227,20 @@ class Simulation:
         return self._sim.masses()
 
     def kinds(self) -> NDArray[np.uint8]:
-        """(N,) FLUID (0) or WALL (1)."""
+        """(N,) FLUID (0), WALL (1) or OUTSIDE (2: taken out of the run, having left the domain)."""
         return self._sim.kinds()
+
+    @property
+    def n_outside(self) -> int:
+        """How many fluid particles left the domain and were taken out of the run."""
+        return int(len(self._sim.exits()["id"]))
+
+    def exits(self) -> dict[str, NDArray[Any]]:
+        """The particles taken out of the run, in the order they left:
+        ``id`` (M,) (the row in the arrays given), ``time`` (M,) [s] (the end of
+        the step after which each was outside the domain), ``position`` (M, D)
+        [m] and ``velocity`` (M, D) [m/s] as each left."""
+        return self._sim.exits()
 
     def stats(self) -> dict[str, Any]:
         """n_steps, n_neighbor_builds (pair-list rebuilds, the first included), time [s],

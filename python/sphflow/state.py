@@ -14,6 +14,8 @@ from . import _core
 #: Particle kinds, as stored in ``kinds`` arrays.
 FLUID: int = _core.FLUID
 WALL: int = _core.WALL
+#: A fluid particle taken out of the run after leaving the domain (outputs only).
+OUTSIDE: int = _core.OUTSIDE
 
 
 def checked_array(name: str, value: ArrayLike, ndim: int, rows: Optional[int] = None, cols: Optional[int] = None) -> NDArray[np.float64]:
