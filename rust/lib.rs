@@ -11,6 +11,7 @@ pub mod error;
 pub mod forces;
 pub mod integrate;
 pub mod kernel;
+pub mod memory;
 pub mod motion;
 pub mod neighbors;
 pub mod outside;

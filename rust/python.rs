@@ -21,6 +21,7 @@ use crate::divergence::StepStats;
 use crate::eos::Tait;
 use crate::error::SimError;
 use crate::kernel::{Kernel, KernelKind};
+use crate::memory;
 use crate::motion::{BodyState, Motion, Pose, PoseFunction};
 use crate::neighbors;
 use crate::outside::Exits;
@@ -266,6 +267,14 @@ fn build<const D: usize>(
     bodies: Option<Vec<i32>>,
     motions: Option<&Bound<'_, PyList>>,
 ) -> PyResult<Result<Simulation<D>, SimError>> {
+    let config = match config_of::<D>(settings)? {
+        Ok(config) => config,
+        Err(e) => return Ok(Err(e)),
+    };
+    // Before the core's copies of the arrays are made.
+    if let Err(e) = memory::check_fits(positions.as_array().nrows(), D, config.h / config.spacing, memory::available_memory()) {
+        return Ok(Err(e));
+    }
     let pos = rows::<D>("positions", positions)?;
     let vel = rows::<D>("velocities", velocities)?;
     let bodies = match (bodies, motions) {
@@ -274,7 +283,7 @@ fn build<const D: usize>(
         (Some(_), None) => return Err(PyValueError::new_err("motions: bodies were given without motions (one per body)")),
         (None, Some(_)) => return Err(PyValueError::new_err("bodies: motions were given without bodies (the body of each particle)")),
     };
-    Ok(config_of::<D>(settings)?.and_then(|config| Simulation::with_bodies(config, pos, vel, masses, densities, kinds, bodies)))
+    Ok(Simulation::with_bodies(config, pos, vel, masses, densities, kinds, bodies))
 }
 
 /// A number of a motion's dict.

@@ -10,6 +10,7 @@ use crate::divergence::{self, Bounds, Limits, StepStats};
 use crate::error::{DivergenceReason, SimError};
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
+use crate::memory;
 use crate::motion::{Bodies, BodyState, Motion};
 use crate::neighbors::CellGrid;
 use crate::outside::{self, Exits, OutsidePolicy};
@@ -147,6 +148,7 @@ impl<const D: usize> Simulation<D> {
         if n > u32::MAX as usize {
             return Err(SimError::invalid("positions", "too many particles (at most 2^32 - 1)"));
         }
+        memory::check_fits(n, D, config.h / config.spacing, memory::available_memory())?;
         for (name, len) in [("velocities", vel.len()), ("masses", mass.len()), ("densities", rho.len()), ("kinds", kind.len())] {
             if len != n {
                 return Err(SimError::invalid(name, &format!("has {len} rows, positions has {n}")));
