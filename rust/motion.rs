@@ -242,6 +242,7 @@ impl<const D: usize> Bodies<D> {
         pos: &mut [SVector<f64, D>],
         vel: &mut [SVector<f64, D>],
         vel_pred: &mut [SVector<f64, D>],
+        normal: &mut [SVector<f64, D>],
         id: &[u32],
     ) -> Result<f64, SimError> {
         if self.motions.is_empty() {
@@ -249,16 +250,19 @@ impl<const D: usize> Bodies<D> {
         }
         let mut moved = 0.0f64;
         let mut poses = Vec::with_capacity(self.motions.len());
+        let mut turns = Vec::with_capacity(self.motions.len());
         for (b, motion) in self.motions.iter().enumerate() {
             let pose =
                 motion.pose(t).map_err(|why| SimError::invalid("motions", &format!("motion {b} ({motion:?}) at t = {t:.6e} s: {why}")))?;
             let before = &self.state.poses[b];
             moved = moved.max((pose.offset - before.offset).norm() + (pose.angle - before.angle).abs() * self.radius[b]);
+            turns.push(pose.angle - before.angle);
             poses.push(pose);
         }
         self.state.poses = poses;
         let (state, motions) = (&self.state, &self.motions);
-        pos.par_iter_mut().zip(vel.par_iter_mut()).zip(vel_pred.par_iter_mut()).zip(id.par_iter()).for_each(|(((x, v), vp), &i)| {
+        let rows = pos.par_iter_mut().zip(vel.par_iter_mut()).zip(vel_pred.par_iter_mut()).zip(normal.par_iter_mut()).zip(id.par_iter());
+        rows.for_each(|((((x, v), vp), n), &i)| {
             let b = state.body_of[i as usize];
             if b < 0 {
                 return;
@@ -277,9 +281,13 @@ impl<const D: usize> Bodies<D> {
                 *v = pose.velocity;
             }
             *vp = *v;
+            // The wall normals (interfaces.md point 1) turn with the body:
+            // by this call's turn, so that no reference normal need be kept.
+            let turn = turns[b as usize];
+            if turn != 0.0 {
+                *n = rotate(n, turn, &motion.pivot().1);
+            }
         });
-        // Hook for wall normals (interfaces.md point 1): a turning body
-        // turns its normals, n(t) = R(angle) n(0), with `rotate`.
         Ok(moved)
     }
 }
@@ -320,9 +328,10 @@ mod tests {
         let function: PoseFunction<2> = Arc::new(|t| if t > 0.5 { Err("raised ValueError('late')".into()) } else { Ok(Pose::rest()) });
         let motion = Motion::Prescribed { centre: Vector2::zeros(), axis: Vector3::z(), function };
         let mut bodies = Bodies::new(vec![0], vec![motion], vec![Vector2::new(0.1, 0.1)], &[Kind::Wall]).unwrap();
-        let (mut x, mut v, mut vp) = (vec![Vector2::zeros()], vec![Vector2::zeros()], vec![Vector2::zeros()]);
-        bodies.move_to(0.2, &mut x, &mut v, &mut vp, &[0]).unwrap();
-        let err = bodies.move_to(0.7, &mut x, &mut v, &mut vp, &[0]).unwrap_err().to_string();
+        let (mut x, mut v, mut vp, mut n) =
+            (vec![Vector2::zeros()], vec![Vector2::zeros()], vec![Vector2::zeros()], vec![Vector2::zeros()]);
+        bodies.move_to(0.2, &mut x, &mut v, &mut vp, &mut n, &[0]).unwrap();
+        let err = bodies.move_to(0.7, &mut x, &mut v, &mut vp, &mut n, &[0]).unwrap_err().to_string();
         assert!(err.starts_with("motions: motion 0 (Prescribed) at t = 7.0") && err.contains("late"), "{err}");
     }
 

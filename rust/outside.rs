@@ -99,7 +99,8 @@ pub fn take_out<const D: usize>(
             keep[row - 1]
         });
     }
-    let Particles { pos, vel, rho, mass, kind, id } = p;
+    let Particles { pos, vel, rho, mass, kind, id, normal } = p;
+    retain(normal, &keep);
     retain(pos, &keep);
     retain(vel, &keep);
     retain(rho, &keep);
@@ -129,6 +130,7 @@ mod tests {
             mass: vec![1.0; 5],
             kind: vec![Kind::Fluid, Kind::Wall, Kind::Fluid, Kind::Fluid, Kind::Fluid],
             id: vec![4, 3, 2, 1, 0],
+            normal: vec![Vector2::zeros(); 5],
         };
         let mut extra = vec![0.0, 1.0, 2.0, 3.0, 4.0];
         let mut exits = Exits::default();

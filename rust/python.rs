@@ -264,6 +264,7 @@ fn build<const D: usize>(
     masses: Vec<f64>,
     densities: Vec<f64>,
     kinds: Vec<Kind>,
+    wall_normals: Option<&PyReadonlyArray2<'_, f64>>,
     bodies: Option<Vec<i32>>,
     motions: Option<&Bound<'_, PyList>>,
 ) -> PyResult<Result<Simulation<D>, SimError>> {
@@ -283,7 +284,8 @@ fn build<const D: usize>(
         (Some(_), None) => return Err(PyValueError::new_err("motions: bodies were given without motions (one per body)")),
         (None, Some(_)) => return Err(PyValueError::new_err("bodies: motions were given without bodies (the body of each particle)")),
     };
-    Ok(Simulation::with_bodies(config, pos, vel, masses, densities, kinds, bodies))
+    let normals = wall_normals.map(|n| rows::<D>("wall_normals", n)).transpose()?;
+    Ok(Simulation::with_walls(config, pos, vel, masses, densities, kinds, normals, bodies))
 }
 
 /// A number of a motion's dict.
@@ -423,10 +425,12 @@ fn parse<T>(name: &str, value: &str, parse: fn(&str) -> Option<T>, allowed: &str
 #[pymethods]
 impl PySimulation {
     /// `settings`: every solver setting by name (see `settings()`); None keeps a default.
+    /// `wall_normals` (N, D) [m]: for each wall particle the vector to the nearest
+    /// point of the wall surface (fluid rows ignored); needed by wall_model='mdbc'.
     /// `bodies` (N,) int64, the wall body of each particle (-1: none) and
     /// `motions`, one dict per body (see `sphflow.motion`).
     #[new]
-    #[pyo3(signature = (positions, velocities, masses, densities, kinds, *, bodies = None, motions = None, **settings))]
+    #[pyo3(signature = (positions, velocities, masses, densities, kinds, *, wall_normals = None, bodies = None, motions = None, **settings))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -435,6 +439,7 @@ impl PySimulation {
         masses: PyReadonlyArray1<'_, f64>,
         densities: PyReadonlyArray1<'_, f64>,
         kinds: PyReadonlyArray1<'_, i64>,
+        wall_normals: Option<PyReadonlyArray2<'_, f64>>,
         bodies: Option<PyReadonlyArray1<'_, i64>>,
         motions: Option<Bound<'_, PyList>>,
         settings: Option<&Bound<'_, PyDict>>,
@@ -462,10 +467,12 @@ impl PySimulation {
         let dim = positions.as_array().ncols();
         let inner: Box<dyn AnySimulation> = match dim {
             2 => Box::new(
-                build::<2>(settings, &positions, &velocities, masses, densities, kinds, bodies, motions)?.map_err(|e| to_py_err(py, e))?,
+                build::<2>(settings, &positions, &velocities, masses, densities, kinds, wall_normals.as_ref(), bodies, motions)?
+                    .map_err(|e| to_py_err(py, e))?,
             ),
             3 => Box::new(
-                build::<3>(settings, &positions, &velocities, masses, densities, kinds, bodies, motions)?.map_err(|e| to_py_err(py, e))?,
+                build::<3>(settings, &positions, &velocities, masses, densities, kinds, wall_normals.as_ref(), bodies, motions)?
+                    .map_err(|e| to_py_err(py, e))?,
             ),
             _ => return Err(PyValueError::new_err(format!("positions: expected shape (N, 2) or (N, 3), got (N, {dim})"))),
         };
@@ -677,6 +684,7 @@ fn checkpoint_dict<'py, const D: usize>(py: Python<'py>, c: &Checkpoint<D>) -> P
     d.set_item("mass", p.mass.clone().into_pyarray(py))?;
     d.set_item("kind", p.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>().into_pyarray(py))?;
     d.set_item("id", p.id.clone().into_pyarray(py))?;
+    d.set_item("normal", matrix_of(py, &p.normal)?)?;
     d.set_item("sorted_pos", matrix_of(py, &c.sorted_pos)?)?;
     d.set_item("acc", matrix_of(py, &c.acc)?)?;
     d.set_item("drho", c.drho.clone().into_pyarray(py))?;
@@ -768,8 +776,13 @@ fn restore<const D: usize>(
             vel: vectors("vel")?,
             rho: scalars("rho")?,
             mass: scalars("mass")?,
-            kind,
             id: ids.as_array().to_vec(),
+            // Checkpoints written before walls had normals hold none.
+            normal: match state.get_item("normal")? {
+                None => vec![SVector::zeros(); kind.len()],
+                Some(_) => vectors("normal")?,
+            },
+            kind,
         },
         sorted_pos: vectors("sorted_pos")?,
         acc: vectors("acc")?,

@@ -221,3 +221,26 @@ def test_a_piston_drives_the_simple_wave_into_the_fluid():
     # The front travels at c0: half the jump within 10% of c0 t, still fluid beyond.
     assert 0.25 < u[between(0.9, 1.1)].mean() / speed < 0.75
     assert abs(u[between(1.1, 1.3)]).max() < 0.1 * speed
+
+
+def test_a_turning_body_turns_its_wall_normals():
+    """interfaces.md point 1: the normals of a body's particles turn with it,
+    n(t) = R(theta(t)) n(0), to round-off over the steps."""
+    scene = tank()
+    walls = scene.kinds == WALL
+    rng = np.random.default_rng(3)
+    normals = np.zeros_like(scene.positions)
+    normals[walls] = rng.uniform(-0.01, 0.01, size=(np.count_nonzero(walls), 2))
+    scene.wall_normals = normals
+    roll = SineRotation(centre=(0.5, 0.2), amplitude=0.02, period=0.5)
+    scene.motions = [roll]
+    sim = scene.simulation()
+    sim.advance_to(0.2)
+    state = sim._sim.state()
+    by_id = np.empty_like(normals)
+    by_id[state["id"]] = state["normal"]
+    angle, _ = roll.angle(sim.time)
+    c, s = math.cos(angle), math.sin(angle)
+    expected = normals @ np.array([[c, -s], [s, c]]).T
+    assert abs(angle) > 0.01
+    assert np.abs(by_id - expected).max() <= 1e-15

@@ -42,6 +42,7 @@ class Simulation:
         densities: NDArray[np.float64],
         kinds: NDArray[np.int64],
         *,
+        wall_normals: Optional[NDArray[np.float64]] = None,
         bodies: Optional[NDArray[np.int64]] = None,
         motions: Optional[list[dict[str, Any]]] = None,
         # BEGIN settings: generated from the core's declaration by `python -m sphflow.stubs`
@@ -59,6 +60,9 @@ class Simulation:
         diffusion: Optional[Literal['fourtakas', 'molteni', 'none']] = ...,
         delta: Optional[float] = ...,
         alpha: Optional[float] = ...,
+        wall_alpha: Optional[float] = ...,
+        wall_model: Optional[Literal['dbc', 'mdbc']] = ...,
+        pressure_scheme: Optional[Literal['symmetric', 'riemann']] = ...,
         viscosity: Optional[float] = ...,
         no_slip: Optional[bool] = ...,
         background_pressure: Optional[float] = ...,

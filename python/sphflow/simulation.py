@@ -25,6 +25,8 @@ CHECKPOINT_FORMAT_VERSION = 3
 #: The state entries that are arrays (the rest are scalars, kept in the header).
 _STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred", "body_of",
                  "body_reference", "out_id", "out_time", "out_pos", "out_vel", "out_rho", "out_mass")
+#: Arrays a checkpoint may lack (those written before walls had normals).
+_OPTIONAL_ARRAYS = ("normal",)
 
 DivergenceError = _core.DivergenceError
 
@@ -62,6 +64,11 @@ class Simulation:
         densities: (N,) [kg/m^3]
         kinds: (N,) integers, FLUID (0) or WALL (1)
         config: the solver settings
+        wall_normals: (N, D) [m] or None: for each wall particle the vector to the
+            nearest point of the wall surface (on the fluid side; its length the
+            distance); rows of fluid particles are ignored. Needed by
+            ``wall_model="mdbc"``, whose ghost node is x + 2 wall_normal. The
+            normals of a turning body turn with it.
         bodies: (N,) integers, the wall body of each particle (0, 1, ...; -1
             for fluid and for walls without a body), or None
         motions: one :mod:`sphflow.motion` motion per body (body k moves by
@@ -87,6 +94,7 @@ class Simulation:
         densities: ArrayLike,
         kinds: ArrayLike,
         config: SolverConfig,
+        wall_normals: Optional[ArrayLike] = None,
         bodies: Optional[ArrayLike] = None,
         motions: Optional[list[Motion]] = None,
     ) -> None:
@@ -104,10 +112,15 @@ class Simulation:
         for name, arr in (("masses", m), ("densities", rho), ("kinds", k)):
             if arr.shape[0] != x.shape[0]:
                 raise ValueError(f"{name}: expected {x.shape[0]} rows like positions, got {arr.shape[0]}")
+        normals = None
+        if wall_normals is not None:
+            normals = as_real_array("wall_normals", wall_normals, 2)
+            if normals.shape != x.shape:
+                raise ValueError(f"wall_normals: expected shape {x.shape} like positions, got {normals.shape}")
         self.config = config
         body_array, self.motions = check_bodies(bodies, motions, x.shape[0], x.shape[1])
         specs = [mo._spec(x.shape[1]) for mo in self.motions] if body_array is not None else None
-        self._sim = _core.Simulation(x, v, m, rho, k, bodies=body_array, motions=specs, **config.core_kwargs())
+        self._sim = _core.Simulation(x, v, m, rho, k, wall_normals=normals, bodies=body_array, motions=specs, **config.core_kwargs())
 
     # Stepping (the GIL is released inside; Ctrl-C stops at a step boundary
     # within a fraction of a second, raising KeyboardInterrupt).
@@ -132,9 +145,9 @@ class Simulation:
             "sphflow_version": __version__,
             "config": self.config.to_dict(),
             "motions": [mo.to_dict() for mo in self.motions],
-            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS},
+            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS + _OPTIONAL_ARRAYS},
         }
-        arrays = {k: state[k] for k in _STATE_ARRAYS}
+        arrays = {k: state[k] for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS}
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, header=np.array(json.dumps(header)), **arrays)
@@ -297,7 +310,8 @@ def read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             missing = [k for k in _STATE_ARRAYS if k not in data.files]
             if missing:
                 raise ValueError(f"lacks the arrays {missing}")
-            arrays = {k: np.ascontiguousarray(data[k]) for k in _STATE_ARRAYS}
+            present = [k for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS if k in data.files]
+            arrays = {k: np.ascontiguousarray(data[k]) for k in present}
     except FileNotFoundError:
         raise ValueError(f"checkpoint {path}: no such file") from None
     except (OSError, KeyError, TypeError, IndexError, zipfile.BadZipFile, json.JSONDecodeError, ValueError, EOFError) as err:
