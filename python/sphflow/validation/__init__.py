@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Callable, Iterable, Optional
 
 from ..scenarios import REGISTRY
-from . import conservation, stability
+from . import conservation, sloshing, stability
 from .report import write_report
 from .result import CaseResult
 
@@ -24,14 +24,15 @@ def _groups() -> dict[str, Callable[[Path, bool], list[CaseResult]]]:
     for case in REGISTRY.values():
         if case.validation is not None:
             groups.setdefault(case.validation.name, case.validation.run)
-    # Not cases: properties of the method over several scenes.
+    # Not cases: moving walls against theory, properties of the method over several scenes.
+    groups["sloshing"] = sloshing.run
     groups["conservation"] = conservation.run
     groups["stability"] = stability.run
     return groups
 
 
 #: Validation groups by name, in report order: each registry case's group
-#: (in registry order; cases may share one), then conservation and stability.
+#: (in registry order; cases may share one), then sloshing, conservation and stability.
 CASES: dict[str, Callable[[Path, bool], list[CaseResult]]] = _groups()
 
 
