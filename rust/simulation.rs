@@ -7,12 +7,14 @@ use rayon::prelude::*;
 
 use crate::config::{Config, DensityMethod, WallModel};
 use crate::divergence::{self, Bounds, Limits, StepStats};
-use crate::error::SimError;
+use crate::error::{DivergenceReason, SimError};
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
 use crate::mdbc;
+use crate::memory;
 use crate::motion::{Bodies, BodyState, Motion};
 use crate::neighbors::CellGrid;
+use crate::outside::{self, Exits, OutsidePolicy};
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
 use crate::profile::{Lap, PhaseSeconds};
@@ -68,16 +70,8 @@ pub struct Checkpoint<const D: usize> {
     pub stats: RunStats,
     /// The wall bodies' particles and poses (empty without bodies).
     pub bodies: BodyState<D>,
-}
-
-/// What a scene says about its walls beyond the particle arrays.
-#[derive(Default)]
-pub struct WallSetup<const D: usize> {
-    /// For each wall particle the vector to the nearest point of the wall
-    /// surface [m] (fluid rows are ignored); `wall_model = mdbc` needs them.
-    pub normals: Option<Vec<SVector<f64, D>>>,
-    /// The body of each particle (-1: none) and one motion per body.
-    pub bodies: Option<(Vec<i32>, Vec<Motion<D>>)>,
+    /// The particles taken out of the run (ids not in `particles`).
+    pub exits: Exits<D>,
 }
 
 pub struct Simulation<const D: usize> {
@@ -100,6 +94,8 @@ pub struct Simulation<const D: usize> {
     wall_speed: f64,
     /// Wall bodies with prescribed motion.
     bodies: Bodies<D>,
+    /// Fluid particles that left the domain, out of the computation.
+    exits: Exits<D>,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -130,13 +126,28 @@ impl<const D: usize> Simulation<D> {
         rho: Vec<f64>,
         kind: Vec<Kind>,
     ) -> Result<Simulation<D>, SimError> {
-        Simulation::with_walls(config, pos, vel, mass, rho, kind, WallSetup::default())
+        Simulation::with_walls(config, pos, vel, mass, rho, kind, None, None)
     }
 
-    /// `new` with what a scene says about its walls beyond the particle
-    /// arrays: their normals (mDBC) and their bodies and motions. Body
+    /// `new` with the wall normals: for each wall particle the vector to the
+    /// nearest point of the wall surface [m] (fluid rows are ignored).
+    pub fn with_normals(
+        config: Config<D>,
+        pos: Vec<SVector<f64, D>>,
+        vel: Vec<SVector<f64, D>>,
+        mass: Vec<f64>,
+        rho: Vec<f64>,
+        kind: Vec<Kind>,
+        normals: Option<Vec<SVector<f64, D>>>,
+    ) -> Result<Simulation<D>, SimError> {
+        Simulation::with_walls(config, pos, vel, mass, rho, kind, normals, None)
+    }
+
+    /// `new` with the wall normals (see `with_normals`) and wall bodies: the
+    /// body of each particle (-1: none) and one motion per body. Body
     /// particles take their positions and velocities from their motion at
-    /// t = 0; walls without a body keep their velocity.
+    /// t = 0 (and a turning body turns its normals); walls without a body
+    /// keep their velocity.
     #[allow(clippy::too_many_arguments)]
     pub fn with_walls(
         config: Config<D>,
@@ -145,7 +156,8 @@ impl<const D: usize> Simulation<D> {
         mass: Vec<f64>,
         rho: Vec<f64>,
         kind: Vec<Kind>,
-        walls: WallSetup<D>,
+        normals: Option<Vec<SVector<f64, D>>>,
+        bodies: Option<(Vec<i32>, Vec<Motion<D>>)>,
     ) -> Result<Simulation<D>, SimError> {
         config.validate()?;
         let n = pos.len();
@@ -155,6 +167,7 @@ impl<const D: usize> Simulation<D> {
         if n > u32::MAX as usize {
             return Err(SimError::invalid("positions", "too many particles (at most 2^32 - 1)"));
         }
+        memory::check_fits(n, D, config.h / config.spacing, memory::available_memory())?;
         for (name, len) in [("velocities", vel.len()), ("masses", mass.len()), ("densities", rho.len()), ("kinds", kind.len())] {
             if len != n {
                 return Err(SimError::invalid(name, &format!("has {len} rows, positions has {n}")));
@@ -163,7 +176,6 @@ impl<const D: usize> Simulation<D> {
         if !kind.contains(&Kind::Fluid) {
             return Err(SimError::invalid("kinds", "no fluid particle"));
         }
-        let WallSetup { normals, bodies } = walls;
         let normal = match normals {
             None => vec![SVector::zeros(); n],
             Some(normals) => {
@@ -180,13 +192,14 @@ impl<const D: usize> Simulation<D> {
         check_positive("masses", &mass)?;
         check_positive("densities", &rho)?;
         let id: Vec<u32> = (0..n as u32).collect();
+        let mut normal = normal;
         let (bodies, vel_pred) = match bodies {
             None => (Bodies::none(), vel.clone()),
             Some((body_of, motions)) => {
                 let mut bodies = Bodies::new(body_of, motions, pos.clone(), &kind)?;
                 // Called here, not in the pool: a Python motion needs the GIL this thread holds.
                 let mut vel_pred = vel.clone();
-                bodies.move_to(0.0, &mut pos, &mut vel, &mut vel_pred, &id)?;
+                bodies.move_to(0.0, &mut pos, &mut vel, &mut vel_pred, &mut normal, &id)?;
                 (bodies, vel_pred)
             }
         };
@@ -230,6 +243,7 @@ impl<const D: usize> Simulation<D> {
             last: StepStats::default(),
             stats,
             bodies: BodyState::default(),
+            exits: Exits::default(),
         };
         let mut sim = Simulation::assemble(config, state, bodies)?;
         sim.in_pool(|s| {
@@ -274,7 +288,7 @@ impl<const D: usize> Simulation<D> {
             .num_threads(config.threads.unwrap_or(0))
             .build()
             .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
-        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _ } = state;
+        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _, exits } = state;
         Ok(Simulation {
             config,
             model,
@@ -287,6 +301,7 @@ impl<const D: usize> Simulation<D> {
             sorted_pos,
             wall_speed,
             bodies,
+            exits,
             acc,
             drho,
             vel_pred,
@@ -316,6 +331,7 @@ impl<const D: usize> Simulation<D> {
             last: self.last,
             stats: self.stats,
             bodies: self.bodies.state.clone(),
+            exits: self.exits.clone(),
         }
     }
 
@@ -353,10 +369,17 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("{name} has {len} rows, pos has {n}")));
             }
         }
-        let mut seen = vec![false; n];
-        for &i in &p.id {
-            if (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true) {
-                return Err(SimError::invalid("checkpoint", &format!("id is not a permutation of 0..{n}")));
+        if !state.exits.is_consistent() {
+            return Err(SimError::invalid("checkpoint", "the arrays of the particles taken out differ in length"));
+        }
+        let n_total = n + state.exits.len();
+        let mut seen = vec![false; n_total];
+        for &i in p.id.iter().chain(&state.exits.id) {
+            if (i as usize) >= n_total || std::mem::replace(&mut seen[i as usize], true) {
+                return Err(SimError::invalid(
+                    "checkpoint",
+                    &format!("the ids (live and taken out) are not a permutation of 0..{n_total}"),
+                ));
             }
         }
         if p.normal.len() != n {
@@ -371,7 +394,8 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("sorted_pos row {i} lies outside the domain of the settings")));
             }
         }
-        let mut kind_by_id = vec![Kind::Fluid; p.id.len()];
+        // Particles taken out were fluid.
+        let mut kind_by_id = vec![Kind::Fluid; n_total];
         for (row, &i) in p.id.iter().enumerate() {
             kind_by_id[i as usize] = p.kind[row];
         }
@@ -561,16 +585,28 @@ impl<const D: usize> Simulation<D> {
         );
         // The bodies where the force evaluation sees them: at the end of the step.
         let p = &mut self.particles;
-        let body_moved = self.bodies.move_to(time, &mut p.pos, &mut p.vel, &mut self.vel_pred, &p.id)?;
+        let body_moved = self.bodies.move_to(time, &mut p.pos, &mut p.vel, &mut self.vel_pred, &mut p.normal, &p.id)?;
         if !self.bodies.is_empty() {
             integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
         }
-        // Stop before sorting a particle outside the grid into a border cell.
-        divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
+        // Stop (or take out the fluid that left) before sorting a particle
+        // outside the grid into a border cell.
+        let mut taken_out = 0;
+        match divergence::verdict(&self.particles, &bounds, drifted, step, time) {
+            Err(SimError::Diverged(d)) if d.reason == DivergenceReason::LeftDomain && self.config.outside == OutsidePolicy::Remove => {
+                taken_out = self.take_out_leavers(time);
+                // Whatever else is wrong (a wall outside, a density out of its window) still stops the run.
+                divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
+            }
+            other => {
+                other?;
+            }
+        }
         clock.charge(&mut self.stats.phases.begin);
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
         self.moved += (dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed)).max(body_moved);
-        if self.skin_used_up() {
+        // Taking particles out renumbers the rows: the lists are rebuilt.
+        if taken_out > 0 || self.skin_used_up() {
             self.sort_by_cell();
             clock.charge(&mut self.stats.phases.neighbors);
         }
@@ -602,6 +638,50 @@ impl<const D: usize> Simulation<D> {
         s.dt_max = if s.dt_max.is_nan() { dt } else { s.dt_max.max(dt) };
         s.max_density_deviation = s.max_density_deviation.max(self.last.density_deviation);
         Ok(())
+    }
+
+    /// Take the fluid particles outside the domain out of the computation,
+    /// leaving at `time`; returns how many.
+    fn take_out_leavers(&mut self, time: f64) -> usize {
+        let (lo, hi, periodic) = (self.config.domain_lo, self.config.domain_hi, self.config.periodic);
+        let out: Vec<bool> = self.particles.pos.par_iter().map(|x| outside::is_outside(x, &lo, &hi, &periodic)).collect();
+        let count = outside::take_out(
+            &mut self.particles,
+            &out,
+            &mut [&mut self.vel_pred, &mut self.acc, &mut self.sorted_pos],
+            &mut [&mut self.rho_pred, &mut self.drho],
+            &mut self.exits,
+            time,
+        );
+        self.records.truncate(self.particles.len());
+        count
+    }
+
+    /// The particles taken out of the run, in the order they left.
+    pub fn exits(&self) -> &Exits<D> {
+        &self.exits
+    }
+
+    /// Every particle the run started with, live or taken out.
+    pub fn n_total(&self) -> usize {
+        self.particles.len() + self.exits.len()
+    }
+
+    /// Where each particle is, by id: `Ok(row)` of `particles()`, or `Err(k)` of `exits()`.
+    pub fn slots_by_id(&self) -> Vec<Result<usize, usize>> {
+        let mut slots = vec![Err(usize::MAX); self.n_total()];
+        for (row, &i) in self.particles.id.iter().enumerate() {
+            slots[i as usize] = Ok(row);
+        }
+        for (k, &i) in self.exits.id.iter().enumerate() {
+            slots[i as usize] = Err(k);
+        }
+        slots
+    }
+
+    /// The pressure [Pa] of the equation of state at density rho [kg/m^3].
+    pub fn pressure_at(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
     }
 
     /// Particle shifting after the step, with the records of this step's force pass.

@@ -20,11 +20,13 @@ from .state import FLUID, WALL
 
 #: The version of the checkpoint layout (docs/checkpoints.md). A checkpoint
 #: of another version is refused: its arrays could mean something else.
-CHECKPOINT_FORMAT_VERSION = 2
+CHECKPOINT_FORMAT_VERSION = 3
 
 #: The state entries that are arrays (the rest are scalars, kept in the header).
-_STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "normal", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred", "body_of",
-                 "body_reference")
+_STATE_ARRAYS = ("pos", "vel", "rho", "mass", "kind", "id", "sorted_pos", "acc", "drho", "vel_pred", "rho_pred", "body_of",
+                 "body_reference", "out_id", "out_time", "out_pos", "out_vel", "out_rho", "out_mass")
+#: Arrays a checkpoint may lack (those written before walls had normals).
+_OPTIONAL_ARRAYS = ("normal",)
 
 DivergenceError = _core.DivergenceError
 
@@ -65,7 +67,8 @@ class Simulation:
         wall_normals: (N, D) [m] or None: for each wall particle the vector to the
             nearest point of the wall surface (on the fluid side; its length the
             distance); rows of fluid particles are ignored. Needed by
-            ``wall_model="mdbc"``, whose ghost node is x + 2 wall_normal.
+            ``wall_model="mdbc"``, whose ghost node is x + 2 wall_normal. The
+            normals of a turning body turn with it.
         bodies: (N,) integers, the wall body of each particle (0, 1, ...; -1
             for fluid and for walls without a body), or None
         motions: one :mod:`sphflow.motion` motion per body (body k moves by
@@ -74,6 +77,11 @@ class Simulation:
             the velocity given in ``velocities``.
 
     Rows keep their order: every array read back is in the order given here.
+    A fluid particle that leaves the domain (on a non-periodic axis) is taken
+    out of the computation with the default setting ``outside="remove"``:
+    its rows then hold its state as it left, its kind is OUTSIDE (2), and
+    :meth:`exits` lists it with the time it left (``outside="stop"`` stops
+    the run with a DivergenceError instead).
     Bad input raises ValueError or TypeError naming the argument; a diverging
     run raises DivergenceError naming the step, time and worst particle.
     """
@@ -137,9 +145,9 @@ class Simulation:
             "sphflow_version": __version__,
             "config": self.config.to_dict(),
             "motions": [mo.to_dict() for mo in self.motions],
-            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS},
+            "state": {k: v for k, v in state.items() if k not in _STATE_ARRAYS + _OPTIONAL_ARRAYS},
         }
-        arrays = {k: state[k] for k in _STATE_ARRAYS}
+        arrays = {k: state[k] for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS}
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, header=np.array(json.dumps(header)), **arrays)
@@ -232,8 +240,20 @@ class Simulation:
         return self._sim.masses()
 
     def kinds(self) -> NDArray[np.uint8]:
-        """(N,) FLUID (0) or WALL (1)."""
+        """(N,) FLUID (0), WALL (1) or OUTSIDE (2: taken out of the run, having left the domain)."""
         return self._sim.kinds()
+
+    @property
+    def n_outside(self) -> int:
+        """How many fluid particles left the domain and were taken out of the run."""
+        return int(len(self._sim.exits()["id"]))
+
+    def exits(self) -> dict[str, NDArray[Any]]:
+        """The particles taken out of the run, in the order they left:
+        ``id`` (M,) (the row in the arrays given), ``time`` (M,) [s] (the end of
+        the step after which each was outside the domain), ``position`` (M, D)
+        [m] and ``velocity`` (M, D) [m/s] as each left."""
+        return self._sim.exits()
 
     def stats(self) -> dict[str, Any]:
         """n_steps, n_neighbor_builds (pair-list rebuilds, the first included), time [s],
@@ -290,7 +310,8 @@ def read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
             missing = [k for k in _STATE_ARRAYS if k not in data.files]
             if missing:
                 raise ValueError(f"lacks the arrays {missing}")
-            arrays = {k: np.ascontiguousarray(data[k]) for k in _STATE_ARRAYS}
+            present = [k for k in _STATE_ARRAYS + _OPTIONAL_ARRAYS if k in data.files]
+            arrays = {k: np.ascontiguousarray(data[k]) for k in present}
     except FileNotFoundError:
         raise ValueError(f"checkpoint {path}: no such file") from None
     except (OSError, KeyError, TypeError, IndexError, zipfile.BadZipFile, json.JSONDecodeError, ValueError, EOFError) as err:
