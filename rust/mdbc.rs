@@ -153,12 +153,26 @@ pub fn mirrored_velocity<const D: usize>(
     wall_vel + relative - normal * (2.0 * relative.dot(normal) / n2)
 }
 
+/// The number of fluid particles before each row of the sorted order (one
+/// more entry than rows), so that a range of rows with no fluid is skipped
+/// without reading it: dry walls cost next to nothing.
+pub fn fluid_prefix(kind: &[Kind], out: &mut Vec<u32>) {
+    out.clear();
+    out.reserve(kind.len() + 1);
+    let mut count = 0u32;
+    out.push(0);
+    for k in kind {
+        count += (*k == Kind::Fluid) as u32;
+        out.push(count);
+    }
+}
+
 /// The mDBC pass over the wall particles: their density (into `rho`) and
 /// the velocity they show the fluid (into `vel`), from the fluid's `rho`,
 /// `vel`, `mass` at positions `pos`. Fluid rows are left as they are. The
 /// grid must be the one `pos` was last sorted into (its cells are wider than
 /// the support plus the drift since, so the ghost's stencil holds every
-/// fluid particle within the support).
+/// fluid particle within the support), `fluid_before` its `fluid_prefix`.
 #[allow(clippy::too_many_arguments)]
 pub fn wall_states<const D: usize>(
     kernel: &Kernel,
@@ -168,6 +182,7 @@ pub fn wall_states<const D: usize>(
     normal: &[SVector<f64, D>],
     mass: &[f64],
     wall_vel: &[SVector<f64, D>],
+    fluid_before: &[u32],
     rho0: f64,
     rho: &mut [f64],
     vel: &mut [SVector<f64, D>],
@@ -182,7 +197,8 @@ pub fn wall_states<const D: usize>(
             }
             let ghost = pos[a] + normal[a] * 2.0;
             let mut sums = GhostSums::<D>::default();
-            grid.for_each_near_point(&ghost, pos, support, |b, dr| {
+            let wet = |start: usize, end: usize| fluid_before[end] > fluid_before[start];
+            grid.for_each_near_point(&ghost, pos, support, wet, |b, dr| {
                 if kind[b] == Kind::Fluid {
                     let r = dr.norm();
                     sums.add(dr, kernel.w(r), kernel.dw_over_r(r), mass[b], rho[b], &vel[b]);

@@ -331,29 +331,27 @@ impl<const D: usize> CellGrid<D> {
     /// Call `interact(b, r)` for every particle b with r = x - x_b (nearest
     /// image) and |r| < radius, `x` any point of the domain (a point outside
     /// is taken to the nearest border cell): the particles of the 3^D cells
-    /// around the cell of `x`, as sorted last.
+    /// around the cell of `x`, as sorted last, in the ranges `keep(start, end)`
+    /// accepts (callers skip ranges that hold nothing they want).
     #[inline(always)]
     pub fn for_each_near_point(
         &self,
         x: &SVector<f64, D>,
         pos: &[SVector<f64, D>],
         radius: f64,
-        mut interact: impl FnMut(usize, &SVector<f64, D>),
+        keep: impl Fn(usize, usize) -> bool,
+        interact: impl FnMut(usize, &SVector<f64, D>),
     ) {
         let home = self.coords(x);
-        let mut list = RangeList::new();
+        let mut all = RangeList::new();
         for code in 0..3usize.pow(D as u32 - 1) {
-            self.push_row(&mut list, &home, &row_offsets::<D>(code));
+            self.push_row(&mut all, &home, &row_offsets::<D>(code));
         }
-        let radius2 = radius * radius;
-        for range in list.iter() {
-            for (b, xb) in pos.iter().enumerate().take(range.end).skip(range.start) {
-                let r = self.separation(x, xb);
-                if r.norm_squared() < radius2 {
-                    interact(b, &r);
-                }
-            }
+        let mut list = RangeList::new();
+        for range in all.iter().filter(|r| keep(r.start, r.end)) {
+            list.push(*range);
         }
+        self.visit_ranges_from(list, x, pos, radius, interact);
     }
 
     /// Call `interact(b, r)` for the neighbours b of particle `a` in its half
@@ -371,10 +369,22 @@ impl<const D: usize> CellGrid<D> {
         a: usize,
         pos: &[SVector<f64, D>],
         radius: f64,
+        interact: impl FnMut(usize, &SVector<f64, D>),
+    ) {
+        self.visit_ranges_from(ranges, &pos[a], pos, radius, interact);
+    }
+
+    #[inline(always)]
+    fn visit_ranges_from(
+        &self,
+        ranges: RangeList,
+        xa: &SVector<f64, D>,
+        pos: &[SVector<f64, D>],
+        radius: f64,
         mut interact: impl FnMut(usize, &SVector<f64, D>),
     ) {
         let radius2 = radius * radius;
-        let xa = pos[a];
+        let xa = *xa;
         // A batch of separations, then a bit per candidate within the radius,
         // then the visits in order: no branch on each candidate's distance
         // (about a third pass).

@@ -96,6 +96,8 @@ pub struct Simulation<const D: usize> {
     /// The velocity the laminar term sees, where it differs from vel_pred (no-slip walls).
     viscous_velocities: Vec<SVector<f64, D>>,
     shift: Vec<SVector<f64, D>>,
+    /// Fluid particles before each row of the sorted order (mDBC's dry-range skip).
+    fluid_before: Vec<u32>,
     order: Vec<u32>,
     scratch: ReorderScratch,
     /// The worker threads (out of the struct while a call runs in them).
@@ -263,6 +265,7 @@ impl<const D: usize> Simulation<D> {
             records: vec![Neighbor::default(); n],
             viscous_velocities: Vec::new(),
             shift: Vec::new(),
+            fluid_before: Vec::new(),
             order: Vec::with_capacity(n),
             scratch: ReorderScratch::default(),
             pool: Some(pool),
@@ -342,6 +345,9 @@ impl<const D: usize> Simulation<D> {
             let p = &s.particles;
             s.stripes.build(&s.grid, &p.kind);
             s.pairs.build(&s.grid, &s.stripes, &s.sorted_pos, &p.kind, s.reach);
+            if s.model.mdbc {
+                mdbc::fluid_prefix(&p.kind, &mut s.fluid_before);
+            }
             true
         });
         if !identity {
@@ -388,6 +394,9 @@ impl<const D: usize> Simulation<D> {
         self.stripes.build(&self.grid, &p.kind);
         self.pairs.build(&self.grid, &self.stripes, &p.pos, &p.kind, self.reach);
         self.sorted_pos.clone_from(&p.pos);
+        if self.model.mdbc {
+            mdbc::fluid_prefix(&p.kind, &mut self.fluid_before);
+        }
         self.moved = 0.0;
         self.stats.n_neighbor_builds += 1;
     }
@@ -456,7 +465,8 @@ impl<const D: usize> Simulation<D> {
         if self.model.mdbc {
             let (kernel, rho0) = (&self.model.kernel, self.config.rho0);
             let (rho, vel) = (&mut self.rho_pred, &mut self.vel_pred);
-            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, rho0, rho, vel);
+            let before = &self.fluid_before;
+            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, before, rho0, rho, vel);
         }
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
         self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &p.vel, &self.records, &mut self.viscous_velocities);
