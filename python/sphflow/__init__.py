@@ -18,12 +18,13 @@ Control volumes (fluxes and forces through a closed surface)::
 """
 
 from ._version import __version__
-from . import flux, probes, scenarios, surface
+from . import flux, probes, scenarios, scenes, surface
 from ._core import neighbor_pairs
 from .kernels import kernel_dw, kernel_w
 from .config import SUPPORT_PER_H, SolverConfig
 from .flux import ControlVolume, ControlVolumeProbe, flux_from_run
 from .runner import run
+from .scenes import SceneBuilder
 from .simulation import DivergenceError, Simulation
 from .studies import sweep
 from .state import FLUID, WALL, ParticleState
@@ -46,6 +47,8 @@ __all__ = [
     "kernel_dw",
     "neighbor_pairs",
     "run",
+    "SceneBuilder",
+    "scenes",
     "sweep",
     "scenarios",
     "__version__",
