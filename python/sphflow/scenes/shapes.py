@@ -376,13 +376,12 @@ def _load_mesh(source: Any, name: str):
 
 
 def _closed(mesh, name: str):
-    """The mesh, checked closed and wound outward (trimesh repairs what it can)."""
+    """The mesh, checked closed and wound outward (trimesh fixes the winding)."""
     import trimesh
 
     if not np.all(np.isfinite(mesh.vertices)):
         raise ValueError(f"{name}: non-finite vertex coordinates")
-    if not mesh.is_watertight:
-        trimesh.repair.fill_holes(mesh)
+    # No hole filling: which patch closes a hole is the user's to say.
     if not mesh.is_watertight:
         _, counts = np.unique(mesh.edges_sorted, axis=0, return_counts=True)
         raise ValueError(f"{name}: the mesh is open (not watertight: {np.count_nonzero(counts == 1)} edges belong to one face "
@@ -470,7 +469,8 @@ def mesh_section(source: Any, z: float = 0.0) -> Polygon:
     path = mesh.section(plane_origin=[0.0, 0.0, z], plane_normal=[0.0, 0.0, 1.0])
     if path is None:
         raise ValueError(f"{name}: the mesh does not cross the plane z = {z:g}")
-    planar, _ = path.to_planar(to_2D=np.eye(4), check=False)
+    flatten = getattr(path, "to_2D", None) or path.to_planar  # to_planar: trimesh < 4.6
+    planar, _ = flatten(to_2D=np.eye(4), check=False)
     polygons = list(planar.polygons_full)
     if not polygons:
         raise ValueError(f"{name}: its section by the plane z = {z:g} has no closed loop")
