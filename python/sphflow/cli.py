@@ -4,6 +4,8 @@
 ``sphflow render RUN_DIR [--field F] [--mp4|--gif] [--fps N]``, ``sphflow surface RUN_DIR`` and
 ``sphflow validate [--quick] --out DIR``.
 
+``sphflow run SCENE.toml [--out DIR]`` runs a scene file (docs/scene-file.md).
+
 ``sphflow resume RUN_DIR [--t-end T]`` continues a stopped run from its
 checkpoint.
 
@@ -130,7 +132,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"sphflow {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
     commands.add_parser("scenes", help="list the built-in cases, one line each")
-    run_parser = commands.add_parser("run", help="run a built-in case (sphflow scenes lists them)")
+    run_parser = commands.add_parser("run", help="run a built-in case (sphflow scenes lists them), or a scene file: sphflow run SCENE.toml",
+                                     description="Run a built-in case, sphflow run NAME [options], or a TOML scene file, "
+                                                 "sphflow run SCENE.toml [--out DIR] (docs/scene-file.md; "
+                                                 "sphflow run SCENE.toml --help lists its options).")
     scenes = run_parser.add_subparsers(dest="scenario", required=True, metavar="NAME")
     for case in REGISTRY.values():
         _add_run_parser(scenes, case)
@@ -359,6 +364,54 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def is_scene_file(argv: Sequence[str]) -> bool:
+    """Whether a command line is ``run SCENE.toml ...`` (not a built-in case)."""
+    return len(argv) >= 2 and argv[0] == "run" and argv[1] not in REGISTRY and argv[1].lower().endswith(".toml")
+
+
+def _scene_file_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sphflow run", description="Run a TOML scene file: its [scene], [solver], [[fluid]], "
+                                "[[wall]], [output], [[control_volume]] and [[probe]] tables (docs/scene-file.md). Writes "
+                                "frames/*.vtp, run.pvd, summary.json, final.png, scene.toml (a copy of the file) and what the "
+                                "control volumes write.")
+    p.add_argument("run", choices=["run"], help=argparse.SUPPRESS)
+    p.add_argument("scene_file", type=Path, metavar="SCENE.toml", help="the scene file")
+    add_solver_options(p)
+    group = p.add_argument_group("run")
+    group.add_argument("--t-end", type=float, help="simulated time [s] (default: [scene] t_end)")
+    group.add_argument("--threads", type=int, help="worker threads [-] (default: all cores)")
+    group.add_argument("--out", type=Path, help="output directory (default runs/NAME, NAME the file's name without .toml)")
+    group.add_argument("--overwrite", action="store_true", help="clear --out first if it holds a run (default: refuse)")
+    group.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
+    group.add_argument("--no-picture", action="store_true", help="skip final.png (default: [output] picture)")
+    return p
+
+
+def _run_scene_file(args: argparse.Namespace) -> int:
+    import shutil
+
+    from .io import atomic_path
+    from .scenes.scene_file import load_scene_file
+
+    spec = load_scene_file(args.scene_file)
+    scene = spec.scene(**solver_options(args))
+    out = args.out or Path("runs") / args.scene_file.stem
+    args.out = out
+    prepare_run_dir(out, overwrite=args.overwrite)
+    probes = spec.probes(scene)
+    with atomic_path(out / "scene.toml") as tmp:
+        shutil.copyfile(args.scene_file, tmp)
+    print(f"sphflow: {args.scene_file.name}, {scene.dim}D, {scene.n_fluid} fluid + {scene.n_wall} wall particles, "
+          f"dx = {scene.config.spacing:g} m, h = {scene.config.h:g} m, c0 = {scene.config.c0:.4g} m/s -> {out}", file=sys.stderr)
+    summary = run(scene, out, args.t_end or spec.t_end, n_frames=spec.n_frames, frame_dt=spec.frame_dt, threads=args.threads,
+                  progress=not args.no_progress, probes=probes, picture=spec.picture and not args.no_picture,
+                  checkpoint_every=spec.checkpoint_every)
+    _report(summary)
+    for text in summary["warnings"]:
+        print(f"sphflow: warning: {text}", file=sys.stderr)
+    return 0
+
+
 def _resume(args: argparse.Namespace) -> int:
     summary = resume(args.run_dir, args.t_end, threads=args.threads, progress=not args.no_progress, picture=not args.no_picture)
     _report(summary)
@@ -391,7 +444,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def _run_dir(args: argparse.Namespace) -> Optional[Path]:
-    return getattr(args, "out", None) if args.command == "run" else getattr(args, "run_dir", None)
+    return getattr(args, "out", None) if args.command in ("run", "run-file") else getattr(args, "run_dir", None)
 
 
 def _log_traceback(args: argparse.Namespace) -> Path:
@@ -414,16 +467,20 @@ def _log_traceback(args: argparse.Namespace) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    scene_file = is_scene_file(argv)
+    args = (_scene_file_parser() if scene_file else _parser()).parse_args(argv)
+    if scene_file:
+        args.command = "run-file"
     warnings.simplefilter("default")
     warnings.showwarning = _show_warning
     try:
-        commands = {"flux": _flux, "render": _render, "resume": _resume, "run": _run, "scenes": _scenes, "surface": _surface,
-                    "sweep": _sweep, "validate": _validate}
+        commands = {"flux": _flux, "render": _render, "resume": _resume, "run": _run, "run-file": _run_scene_file, "scenes": _scenes,
+                    "surface": _surface, "sweep": _sweep, "validate": _validate}
         return commands[args.command](args)
     except KeyboardInterrupt:
         where = _run_dir(args)
-        if args.command in ("run", "resume") and where is not None and (Path(where) / "checkpoint.npz").is_file():
+        if args.command in ("run", "run-file", "resume") and where is not None and (Path(where) / "checkpoint.npz").is_file():
             print(f"sphflow: interrupted; frames, summary and checkpoint kept in {where}; continue with: sphflow resume {where}",
                   file=sys.stderr)
         else:
