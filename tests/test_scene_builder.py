@@ -245,7 +245,7 @@ def test_settings_without_physical_sense():
         SceneBuilder(dim=2, dx=0.01, h_over_dx=0.8)
     b = SceneBuilder(dim=2, dx=0.01)
     b.fluid(Box([0.0, 0.0], [1.0, 0.05]))
-    with pytest.warns(UserWarning, match="only about 5 particles across"):
+    with pytest.warns(sphflow.scenes.SceneWarning, match="only about 5 particles across"):
         b.build()
     with pytest.raises(ValueError, match="dim: must be 2 or 3"):
         SceneBuilder(dim=4, dx=0.01)

@@ -433,11 +433,12 @@ _default_showwarning = warnings.showwarning
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """Control-surface warnings (what was repaired, what lies outside) read as
+    """Control-surface and scene warnings (what was repaired, what lies outside, a thin region) read as
     the CLI's own; others keep Python's format."""
+    from .scenes.builder import SceneWarning
     from .surface import SurfaceWarning
 
-    if issubclass(category, SurfaceWarning):
+    if issubclass(category, (SurfaceWarning, SceneWarning)):
         print(f"sphflow: warning: {message}", file=sys.stderr)
     else:
         _default_showwarning(message, category, filename, lineno, file, line)

@@ -45,6 +45,12 @@ MIN_ACROSS = 10
 #: memory than the particles themselves.
 _THINNESS_CELLS = 20_000_000
 
+
+
+class SceneWarning(UserWarning):
+    """A scene that builds but may not resolve what it models (a thin region)."""
+
+
 Velocity = Union[None, Sequence[float], Callable[[NDArray[np.float64]], NDArray[np.float64]]]
 
 
@@ -303,8 +309,8 @@ class SceneBuilder:
             grid[tuple((cells - first + 1).T)] = True
             across = 2.0 * float(distance_transform_edt(grid).max()) - 1.0
             if across < MIN_ACROSS:
-                warnings.warn(f"{f.name} ({f.shape.name}) is only about {across:.0f} particles across at its thickest; SPH needs "
-                              f"about {MIN_ACROSS} across a region to resolve it: choose a smaller dx", stacklevel=3)
+                warnings.warn(f"{f.name} ({f.shape.name}) is only about {across:.0f} particles across at its thickest part; SPH needs "
+                              f"about {MIN_ACROSS} across a region to resolve it: choose a smaller dx", SceneWarning, stacklevel=3)
 
     def _domain(self, positions: NDArray[np.float64], height: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         if self.domain is not None:

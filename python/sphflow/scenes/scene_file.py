@@ -32,6 +32,9 @@ _REQUIRED = object()
 FLUID_SHAPES = ("box", "circle", "sphere", "cylinder", "polygon", "mesh")
 WALL_SHAPES = ("tank",) + FLUID_SHAPES
 
+#: The keys of [scene].
+SCENE_KEYS = ("dim", "dx", "t_end", "gravity", "h_over_dx", "rho0", "c0", "gamma", "origin", "domain", "max_particles", "name")
+
 #: [solver] takes the model and run settings; the scene settings come from [scene].
 SOLVER_KEYS = {s.name: s for s in SETTINGS if s.group in ("model", "run")}
 
@@ -44,22 +47,27 @@ def _show(value: Any) -> str:
 class _Table:
     """A TOML table being read: takes keys with their types, then refuses the rest."""
 
-    def __init__(self, data: Any, where: str, file: Path) -> None:
+    def __init__(self, data: Any, where: str, file: Path, keys: tuple[str, ...] = ()) -> None:
         if not isinstance(data, dict):
             raise TypeError(f"{file.name}: {where} must be a table, got {_show(data)}")
         self.data = dict(data)
         self.where = where
         self.file = file
-        self.known: list[str] = []
+        self.known: list[str] = list(keys)
+        if keys:  # unknown keys first: a misspelt key is the likelier mistake than a missing one
+            self.done()
 
     def error(self, key: str, value: Any, what: str, kind: type = ValueError) -> Exception:
-        return kind(f"{self.file.name}: {self.where} {key} = {_show(value)}: {what}")
+        err = kind(f"{self.file.name}: {self.where} {key} = {_show(value)}: {what}")
+        err.located = True  # type: ignore[attr-defined]  (a nested table's error keeps its own place)
+        return err
 
     def has(self, key: str) -> bool:
         return key in self.data
 
     def take(self, key: str, check: Callable[[Any], Any], default: Any = _REQUIRED) -> Any:
-        self.known.append(key)
+        if key not in self.known:
+            self.known.append(key)
         if key not in self.data:
             if default is _REQUIRED:
                 raise ValueError(f"{self.file.name}: {self.where} needs the key {key}")
@@ -67,14 +75,22 @@ class _Table:
         value = self.data.pop(key)
         try:
             return check(value)
-        except TypeError as err:
+        except (TypeError, ValueError) as err:
+            if getattr(err, "located", False):
+                raise
+            if isinstance(err, ValueError):
+                raise self.error(key, value, str(err)) from None
             raise self.error(key, value, str(err), TypeError) from None
-        except ValueError as err:
-            raise self.error(key, value, str(err)) from None
 
     def done(self) -> None:
+        import difflib
+
         for key, value in self.data.items():
-            raise self.error(key, value, f"unknown key (known here: {', '.join(self.known)})")
+            if key in self.known:
+                continue
+            close = difflib.get_close_matches(key, self.known, n=1)
+            hint = f"did you mean {close[0]}? " if close else ""
+            raise self.error(key, value, f"unknown key ({hint}known here: {', '.join(self.known)})")
 
 
 def _number(value: Any) -> float:
@@ -153,7 +169,9 @@ class _Reader:
         if key == "mesh":
             path = self.file(value)
             return mesh_section(path, z) if dim == 2 else Mesh(path)
-        sub = _Table(value, f"{table.where} {key}", self.path)
+        sub_keys = {"box": ("min", "max"), "tank": ("min", "max", "open_top"), "circle": ("center", "radius"),
+                    "sphere": ("center", "radius"), "cylinder": ("center", "radius", "axis", "length")}[key]
+        sub = _Table(value, f"{table.where} {key}", self.path, sub_keys)
         vec = _vector(dim)
         shape: Any
         if key in ("box", "tank"):
@@ -247,14 +265,14 @@ def load_scene_file(path: os.PathLike | str) -> SceneFile:
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"{path.name}: not valid TOML: {err}") from None
     reader = _Reader(path)
-    top = _Table(data, "the file", path)
-    scene = _Table(top.take("scene", lambda v: v), "[scene]", path)
+    top = _Table(data, "the file", path, ("scene", "solver", "fluid", "wall", "output", "control_volume", "probe"))
+    scene = _Table(top.take("scene", lambda v: v), "[scene]", path, SCENE_KEYS)
     dim = scene.take("dim", _one_of(2, 3))
     vec = _vector(dim)
     dx = scene.take("dx", _positive)
     t_end = scene.take("t_end", _positive)
     gravity = scene.take("gravity", vec, None)
-    domain_table = scene.take("domain", lambda v: _Table(v, "[scene] domain", path), None)
+    domain_table = scene.take("domain", lambda v: _Table(v, "[scene] domain", path, ("min", "max")), None)
     domain = None
     if domain_table is not None:
         domain = (domain_table.take("min", vec), domain_table.take("max", vec))
@@ -285,14 +303,14 @@ def load_scene_file(path: os.PathLike | str) -> SceneFile:
         raise type(err)(f"{path.name}: [solver] {err}") from None
 
     for k, item in enumerate(top.take("fluid", _list_of_tables, [])):
-        t = _Table(item, f"[[fluid]] #{k + 1}", path)
+        t = _Table(item, f"[[fluid]] #{k + 1}", path, FLUID_SHAPES + ("z", "velocity", "name"))
         _, shape = reader.shape(t, dim, FLUID_SHAPES)
         velocity = t.take("velocity", vec, None)
         name = t.take("name", _text, f"fluid {k + 1}")
         t.done()
         builder.fluid(shape, velocity=velocity, name=name)
     for k, item in enumerate(top.take("wall", _list_of_tables, [])):
-        t = _Table(item, f"[[wall]] #{k + 1}", path)
+        t = _Table(item, f"[[wall]] #{k + 1}", path, WALL_SHAPES + ("z", "layers", "motion", "name", "solid"))
         key, shape = reader.shape(t, dim, WALL_SHAPES)
         layers = t.take("layers", _count, None)
         motion = t.take("motion", lambda v: reader.motion(v, t.where), None)
@@ -306,7 +324,7 @@ def load_scene_file(path: os.PathLike | str) -> SceneFile:
         t.done()
         builder.wall(shape, solid=solid, layers=layers, motion=motion, name=name)
 
-    output = _Table(top.take("output", lambda v: v, {}), "[output]", path)
+    output = _Table(top.take("output", lambda v: v, {}), "[output]", path, ("frames", "frame_dt", "checkpoint_every", "picture"))
     if output.has("frames") and output.has("frame_dt"):
         raise ValueError(f"{path.name}: [output] frames and frame_dt exclude each other; give one")
     result = SceneFile(path, builder, solver, t_end, n_frames=output.take("frames", _count, 50),
@@ -315,7 +333,8 @@ def load_scene_file(path: os.PathLike | str) -> SceneFile:
     output.done()
 
     for k, item in enumerate(top.take("control_volume", _list_of_tables, [])):
-        result.control_volumes.append(_control_volume(_Table(item, f"[[control_volume]] #{k + 1}", path), reader, dim))
+        keys = ("box", "file", "z", "refine", "max_edge", "interpolation", "free_surface", "name")
+        result.control_volumes.append(_control_volume(_Table(item, f"[[control_volume]] #{k + 1}", path, keys), reader, dim))
     probes = top.take("probe", _list_of_tables, [])
     if probes:
         from .. import probes as probe_module
@@ -343,7 +362,7 @@ def _control_volume(t: _Table, reader: _Reader, dim: int) -> dict[str, Any]:
         raise ValueError(f"{reader.name}: {t.where} needs exactly one of box, file")
     if present[0] == "box":
         def make_box(v: Any) -> Any:
-            sub = _Table(v, f"{t.where} box", reader.path)
+            sub = _Table(v, f"{t.where} box", reader.path, ("min", "max"))
             lo, hi = sub.take("min", _vector(dim)), sub.take("max", _vector(dim))
             sub.done()
             return box(lo, hi)
