@@ -1,0 +1,52 @@
+"""A 2D dam break onto a block: the column of the dam break (0.6 m wide, 0.3 m
+high) at the left of an open tank 1.61 m long, a 0.1 m square block on the
+floor at x = 1.0 m, built with sphflow.SceneBuilder (the same scene as
+examples/dam_break_obstacle.toml). A pressure probe sits on the block's face
+towards the column, 2 cm above the floor."""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from ..scenes import Box, SceneBuilder
+from .case import Case
+from .scene import Scene
+
+#: The geometry [m]: tank length and height, column width and height, block corners.
+TANK = (1.61, 0.6)
+COLUMN = (0.6, 0.3)
+BLOCK = ((1.0, 0.0), (1.1, 0.1))
+
+
+def dam_break_obstacle(*, dx: float = 0.01, h_over_dx: float = 1.5, c0: Optional[float] = None, **solver_options: Any) -> Scene:
+    """A dam break onto a block on the tank floor.
+
+    Args:
+        dx: particle spacing [m]; the tank, column and block are multiples of 0.01 m.
+        h_over_dx: smoothing length over spacing [-].
+        c0: speed of sound [m/s]; default 10 sqrt(2 g 0.3 m).
+        **solver_options: any other SolverConfig field (artificial viscosity alpha default 0.02, ...).
+    """
+    solver_options.setdefault("alpha", 0.02)
+    b = SceneBuilder(dim=2, dx=dx, h_over_dx=h_over_dx, c0=c0, name="dam_break_obstacle")
+    b.tank([0.0, 0.0], list(TANK), name="tank")
+    b.fluid(Box([0.0, 0.0], list(COLUMN)), name="column")
+    b.wall(Box(*BLOCK), name="block")
+    return b.build(**solver_options)
+
+
+def block_probes(scene: Scene) -> list:
+    from ..probes import PressureProbe
+
+    (x0, _), _ = BLOCK
+    return [PressureProbe(scene.config, [[x0, 0.02]], name="block_pressure")]
+
+
+CASE = Case(
+    name="dam-break-obstacle",
+    builder=dam_break_obstacle,
+    t_end=1.5,
+    summary="a 2D water column collapses onto a block on the tank floor (scene builder; examples/dam_break_obstacle.toml)",
+    outputs=("block_pressure.csv", "block_pressure.png"),
+    probes=block_probes,
+)

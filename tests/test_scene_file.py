@@ -1,0 +1,151 @@
+"""TOML scene files: every example parses, builds its registry twin and runs;
+bad files fail in one line naming the file, the key and the value."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from sphflow.cli import main
+from sphflow.scenarios import REGISTRY
+from sphflow.scenes.scene_file import load_scene_file
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+SCENE_FILES = sorted(EXAMPLES.glob("*.toml"))
+
+#: Examples that describe a registry case's scene.
+TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "spheric_test2.toml": "spheric-test2", "mesh_obstacle.toml": "mesh-obstacle"}
+
+
+def test_there_are_examples():
+    assert {p.name for p in SCENE_FILES} >= set(TWINS)
+
+
+@pytest.mark.parametrize("path", SCENE_FILES, ids=[p.name for p in SCENE_FILES])
+def test_example_parses_and_runs_a_few_steps(path):
+    spec = load_scene_file(path)
+    scene = spec.scene()
+    assert scene.n_fluid > 0 and scene.n_wall > 0
+    sim = scene.simulation()
+    sim.step(3)
+    assert sim.n_steps == 3
+    assert np.all(np.isfinite(sim.positions())) and np.all(np.isfinite(sim.velocities()))
+    assert sim.masses().sum() == scene.masses.sum()
+    spec.probes(scene)  # the control volumes build against the scene
+
+
+@pytest.mark.parametrize("name", sorted(TWINS))
+def test_example_is_its_registry_case(name):
+    mine = load_scene_file(EXAMPLES / name).scene()
+    case = REGISTRY[TWINS[name]].builder()
+    np.testing.assert_array_equal(mine.positions, case.positions)
+    np.testing.assert_array_equal(mine.densities, case.densities)
+    np.testing.assert_array_equal(mine.kinds, case.kinds)
+    assert mine.config.alpha == case.config.alpha and mine.config.c0 == case.config.c0
+
+
+def test_shipped_pier_is_the_generated_mesh():
+    from sphflow.scenarios.mesh_obstacle import pier_mesh
+
+    shipped = trimesh.load(EXAMPLES / "pier.stl", force="mesh")
+    made = pier_mesh()
+    assert shipped.is_watertight
+    # STL stores float32 vertices: the same solid to 1e-6 m.
+    assert shipped.volume == pytest.approx(made.volume, rel=1e-5)
+    np.testing.assert_allclose(shipped.bounds, made.bounds, atol=1e-6)
+
+
+GOOD = """
+[scene]
+dim = 2
+dx = 0.01
+t_end = 0.01
+
+[[fluid]]
+box = { min = [0.0, 0.0], max = [0.3, 0.2] }
+
+[[wall]]
+tank = { min = [0.0, 0.0], max = [0.5, 0.4] }
+"""
+
+
+def write(tmp_path, text, name="bad.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("edit, error, pattern", [
+    (("dx = 0.01", "dxx = 0.01"), ValueError, r"bad.toml: \[scene\] dxx = 0.01: unknown key"),
+    (("dx = 0.01", 'dx = "fine"'), TypeError, r'bad.toml: \[scene\] dx = "fine": expected a number'),
+    (("dim = 2", "dim = 4"), ValueError, r"bad.toml: \[scene\] dim = 4: expected one of 2, 3"),
+    (("t_end = 0.01", "t_end = -1.0"), ValueError, r"\[scene\] t_end = -1.0: expected a positive number"),
+    (("[[fluid]]", "[solver]\nalpha = -1.0\n[[fluid]]"), ValueError, r"bad.toml: \[solver\] alpha: must be a non-negative"),
+    (("[[fluid]]", "[solver]\nalpah = 0.1\n[[fluid]]"), ValueError, r"\[solver\] alpah = 0.1: unknown solver setting"),
+    (("[[fluid]]", "[solver]\nh = 0.1\n[[fluid]]"), ValueError, r"\[solver\] h = 0.1: set from \[scene\]"),
+    (("max = [0.3, 0.2] }", "max = [0.3, 0.2], maxx = 1 }"), ValueError, r"\[\[fluid\]\] #1 box maxx = 1: unknown key"),
+    (("max = [0.3, 0.2] }", "max = [0.3] }"), ValueError, r"\[\[fluid\]\] #1 box max = \[0.3\]: expected a list of 2 numbers"),
+    (("box = {", "circle = { center = [0.1, 0.1], radius = 0.05 }\nbox = {"), ValueError,
+     r"\[\[fluid\]\] #1 needs exactly one shape key.*found box, circle"),
+    (("max = [0.3, 0.2] }", "max = [0.7, 0.2] }"), ValueError, r"bad.toml: fluid 1 .* overlaps wall 1 .* wall layers"),
+    (("[[wall]]", '[[probe]]\ntype = "pressure"\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\]: live probes .* not available"),
+    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01, period = 1.0 } }"), ValueError,
+     r"\[\[wall\]\] #1 motion = .*moving walls are not available"),
+    (("[[wall]]", "[output]\nframes = 10\nframe_dt = 0.1\n[[wall]]"), ValueError, r"frames and frame_dt exclude each other"),
+    (("[[wall]]", "[outptu]\n[[wall]]"), ValueError, r"bad.toml: the file outptu = \{\}: unknown key"),
+])
+def test_bad_scene_files_fail_in_one_line(tmp_path, edit, error, pattern):
+    old, new = edit
+    assert old in GOOD
+    path = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(error, match=pattern) as err:
+        load_scene_file(path).scene()
+    assert "\n" not in str(err.value)
+
+
+def test_missing_files(tmp_path):
+    with pytest.raises(ValueError, match="scene file not found: .*nowhere.toml"):
+        load_scene_file(tmp_path / "nowhere.toml")
+    path = write(tmp_path, GOOD.replace("box = { min = [0.0, 0.0], max = [0.3, 0.2] }", 'polygon = "nowhere.csv"'))
+    with pytest.raises(ValueError, match=r"\[\[fluid\]\] #1 polygon = \"nowhere.csv\": file not found: .*nowhere.csv"):
+        load_scene_file(path)
+
+
+def test_open_mesh_for_a_fluid_region(tmp_path):
+    mesh = trimesh.creation.box(extents=[0.2, 0.2, 0.2])
+    mesh.apply_translation([0.2, 0.2, 0.15])
+    mesh.update_faces(np.arange(len(mesh.faces)) != 3)
+    mesh.export(tmp_path / "open.stl")
+    text = "[scene]\ndim = 3\ndx = 0.02\nt_end = 0.1\n[[fluid]]\nmesh = \"open.stl\"\n"
+    with pytest.raises(ValueError, match=r"bad.toml: \[\[fluid\]\] #1 mesh = \"open.stl\": open.stl: the mesh is open") as err:
+        load_scene_file(write(tmp_path, text))
+    assert "\n" not in str(err.value)
+
+
+def test_not_toml(tmp_path):
+    with pytest.raises(ValueError, match="bad.toml: not valid TOML"):
+        load_scene_file(write(tmp_path, "[scene\ndim = 2"))
+
+
+def test_cli_reports_a_bad_file_in_one_line(tmp_path, capsys):
+    path = write(tmp_path, GOOD.replace("dx = 0.01", "dxx = 0.01"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "dxx = 0.01: unknown key" in err
+    assert main(["run", str(tmp_path / "missing.toml")]) == 2
+    assert "scene file not found" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_cli_runs_a_scene_file(tmp_path, capsys):
+    out = tmp_path / "beach"
+    code = main(["run", str(EXAMPLES / "still_beach.toml"), "--out", str(out), "--t-end", "0.01", "--no-progress", "--no-picture"])
+    assert code == 0, capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["scene"] == "still_beach"
+    assert (out / "scene.toml").read_text() == (EXAMPLES / "still_beach.toml").read_text()
+    assert (out / "flux.csv").is_file()
+    # The beach and the cylinder are walls: the scene's walls per body are in the summary.
+    assert summary["params"]["walls"] == ["tank", "beach", "cylinder"]
