@@ -2,7 +2,7 @@
 high) at the left of an open tank 1.61 m long, a 0.1 m square block on the
 floor at x = 1.0 m, built with sphflow.SceneBuilder (the same scene as
 examples/dam_break_obstacle.toml). A pressure probe sits on the block's face
-towards the column, 2 cm above the floor."""
+towards the column, 2 cm above the floor (half a spacing off the face)."""
 
 from __future__ import annotations
 
@@ -38,8 +38,10 @@ def dam_break_obstacle(*, dx: float = 0.01, h_over_dx: float = 1.5, c0: Optional
 def block_probes(scene: Scene) -> list:
     from ..probes import PressureProbe
 
+    # Half a spacing off the face, at the first fluid layer: the dynamic
+    # boundary keeps the fluid about 1.3 dx off a wall, so a point on the face reads dry.
     (x0, _), _ = BLOCK
-    return [PressureProbe(scene.config, [[x0, 0.02]], name="block_pressure")]
+    return [PressureProbe(scene.config, [[x0 - 0.5 * scene.config.spacing, 0.02]], name="block_pressure")]
 
 
 CASE = Case(
