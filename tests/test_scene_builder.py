@@ -189,7 +189,7 @@ def test_builder_matches_the_still_tank_builder():
 
     def rows(s):
         order = np.lexsort(s.positions.T[::-1])
-        return s.positions[order], s.densities[order], s.masses[order], s.kinds[order]
+        return s.positions[order], s.densities[order], s.masses[order], s.kinds[order], s.wall_normals[order]
 
     for mine, theirs in zip(rows(scene), rows(ref)):
         np.testing.assert_array_equal(mine, theirs)
@@ -198,12 +198,17 @@ def test_builder_matches_the_still_tank_builder():
 
 
 @pytest.mark.slow
-def test_still_tank_with_obstacle_and_ramp_stays_at_rest():
+@pytest.mark.parametrize("wall_model", ["dbc", "mdbc"])
+def test_still_tank_with_obstacle_and_ramp_stays_at_rest(wall_model):
     """Hydrostatic start around a round obstacle and a slanted ramp: after
     settling (t in [2, 3] s) no fluid particle moves faster than 1% of
-    sqrt(g H); total mass is exact and no particle leaks."""
+    sqrt(g H); total mass is exact and no particle leaks (none lies more
+    than dx/2 inside a wall body: the lattice starts fluid particles at any
+    distance above 0 from a slanted surface, 0.02 dx here, and mDBC lets the
+    fluid touch its staircase). With mDBC the wall normals come from the
+    builder's geometry."""
     b, ramp, ball = dam_with_obstacles(0.01)
-    scene = b.build()
+    scene = b.build(wall_model=wall_model)
     sim = scene.simulation()
     fluid = scene.kinds == FLUID
     scale = math.sqrt(9.81 * 0.2)
@@ -215,7 +220,9 @@ def test_still_tank_with_obstacle_and_ramp_stays_at_rest():
     assert worst <= 0.01 * scale
     assert sim.masses().sum() == scene.masses.sum()
     x = sim.positions()[fluid]
-    assert not np.any(ramp.contains(x)) and not np.any(ball.contains(x))
+    for body in (ramp, ball):
+        inside = body.contains(x)
+        assert np.all(np.linalg.norm(body.closest(x[inside]) - x[inside], axis=1) < 0.005)
     assert np.all(Box([0.0, 0.0], [0.6, 0.3]).contains(x))
 
 
