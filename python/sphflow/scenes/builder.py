@@ -334,7 +334,11 @@ def make_scene(name: str, positions, velocities, masses, densities, kinds, confi
     """A Scene with its wall normals, bodies and motions: as fields where
     Scene has them, else as attributes (until the core takes them)."""
     fields = {f.name for f in dataclasses.fields(Scene)}
-    if "motions" not in fields and any(m is not None for m in motions):
+    if "motions" in fields:
+        from ..motion import Fixed  # type: ignore[import-not-found,unused-ignore]
+
+        motions = [Fixed() if m is None else m for m in motions]
+    elif any(m is not None for m in motions):
         raise ValueError("motion: moving walls are not available in this version of the core yet; leave the walls fixed")
     extra = {"wall_normals": wall_normals, "bodies": bodies, "motions": motions}
     scene = Scene(name, positions, velocities, masses, densities, kinds, config, params,

@@ -32,6 +32,10 @@ _REQUIRED = object()
 FLUID_SHAPES = ("box", "circle", "sphere", "cylinder", "polygon", "mesh")
 WALL_SHAPES = ("tank",) + FLUID_SHAPES
 
+#: The motions of a [[wall]] (the key of its motion table) and their
+#: sphflow.motion types: sine and rotation are sinusoidal (a shake table, a flap).
+MOTIONS = {"fixed": "fixed", "translation": "translation", "sine": "sine_translation", "rotation": "sine_rotation"}
+
 #: The keys of [scene].
 SCENE_KEYS = ("dim", "dx", "t_end", "gravity", "h_over_dx", "rho0", "c0", "gamma", "origin", "domain", "max_particles", "name")
 
@@ -191,12 +195,20 @@ class _Reader:
         return shape
 
     def motion(self, value: Any, where: str) -> Any:
-        """A motion table, e.g. { sine = { axis = 0, amplitude = 0.01, period = 1.0 } } (sphflow.motion)."""
+        """A motion table with one key naming the motion (MOTIONS), its table
+        the motion's arguments, e.g. { sine = { axis = 0, amplitude = 0.01, period = 1.0 } }."""
         try:
-            from .. import motion as motions  # noqa: F401  (the motion branch's module)
+            from ..motion import motion_from_dict
         except ImportError:
             raise ValueError("moving walls are not available in this version of sphflow yet; leave motion out") from None
-        return motions.from_table(value)  # type: ignore[attr-defined]
+        if not isinstance(value, dict) or len(value) != 1:
+            raise ValueError(f"expected a table with one key, one of {', '.join(MOTIONS)}")
+        (kind, args), = value.items()
+        if kind not in MOTIONS:
+            raise ValueError(f"unknown motion {kind!r}; expected one of {', '.join(MOTIONS)}")
+        if not isinstance(args, dict):
+            raise TypeError(f"{kind}: expected a table of the motion's arguments")
+        return motion_from_dict({"type": MOTIONS[kind], **args})
 
 
 @dataclass
