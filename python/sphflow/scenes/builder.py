@@ -236,7 +236,7 @@ class SceneBuilder:
             mine = bodies == b
             normals[n_f:][mine] = w.normals(wall_x[mine])
         body_of = np.concatenate([np.full(n_f, -1, np.int32), bodies.astype(np.int32)])
-        lo, hi = self._domain(positions, height)
+        lo, hi = self._domain(np.vstack([positions, self._swept(wall_x, bodies)]), height)
         config = SolverConfig(h=self.h, spacing=self.dx, c0=c0, domain_lo=as_tuple(lo), domain_hi=as_tuple(hi), rho0=self.rho0,
                               gamma=self.gamma, gravity=as_tuple(self.gravity), **solver_options)
         params = {"dx": self.dx, "h": self.h, "h_over_dx": self.h_over_dx, "c0": c0, "rho0": self.rho0, "g": g,
@@ -311,6 +311,22 @@ class SceneBuilder:
             if across < MIN_ACROSS:
                 warnings.warn(f"{f.name} ({f.shape.name}) is only about {across:.0f} particles across at its thickest part; SPH needs "
                               f"about {MIN_ACROSS} across a region to resolve it: choose a smaller dx", SceneWarning, stacklevel=3)
+
+    def _swept(self, wall_x: NDArray[np.float64], bodies: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Corners of where each periodically moving body goes over one period
+        (sine translations and rotations), so that the domain holds them; a
+        body moving without a period (a translation, a Python function) is
+        the caller's to fit (``domain``)."""
+        out = [np.zeros((0, self.dim))]
+        for b, w in enumerate(self.walls):
+            period = getattr(w.motion, "period", None)
+            mine = wall_x[bodies == b]
+            if period is None or not hasattr(w.motion, "positions_at") or len(mine) == 0:
+                continue
+            lo, hi = mine.min(axis=0), mine.max(axis=0)
+            corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(self.dim, -1).T
+            out += [w.motion.positions_at(t, corners) for t in np.linspace(0.0, float(period), 65)]
+        return np.vstack(out)
 
     def _domain(self, positions: NDArray[np.float64], height: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         if self.domain is not None:
