@@ -42,6 +42,8 @@ class Simulation:
         kinds: NDArray[np.int64],
         *,
         wall_normals: Optional[NDArray[np.float64]] = None,
+        bodies: Optional[NDArray[np.int64]] = None,
+        motions: Optional[list[dict[str, Any]]] = None,
         # BEGIN settings: generated from the core's declaration by `python -m sphflow.stubs`
         spacing: float,
         h: float,
@@ -75,7 +77,7 @@ class Simulation:
     def advance_to(self, t_end: float, max_steps: Optional[int] = None) -> None: ...
     def state(self) -> dict[str, Any]: ...
     @staticmethod
-    def restore(state: dict[str, Any], **settings: Any) -> Simulation: ...
+    def restore(state: dict[str, Any], *, motions: Optional[list[dict[str, Any]]] = None, **settings: Any) -> Simulation: ...
     @property
     def dim(self) -> int: ...
     @property

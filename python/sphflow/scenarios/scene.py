@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import SolverConfig
+from ..motion import Motion
 from ..simulation import Simulation
 from ..state import FLUID, WALL
 
@@ -34,6 +35,8 @@ class Scene:
     config: SolverConfig
     params: dict[str, Any] = field(default_factory=dict)
     wall_normals: Optional[NDArray[np.float64]] = None
+    bodies: Optional[NDArray[np.int32]] = None
+    motions: list[Motion] = field(default_factory=list)
 
     @property
     def dim(self) -> int:
@@ -55,4 +58,4 @@ class Scene:
         if solver_options:
             config = config.with_options(**solver_options)
         return Simulation(self.positions, self.velocities, self.masses, self.densities, self.kinds, config,
-                          wall_normals=self.wall_normals)
+                          wall_normals=self.wall_normals, bodies=self.bodies, motions=self.motions)
