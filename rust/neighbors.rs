@@ -231,6 +231,63 @@ impl<const D: usize> CellGrid<D> {
         list
     }
 
+    /// The contiguous ranges of candidate particles near the point `x` (in
+    /// the sorted order): the 3^D cells around the cell holding x, wrapped
+    /// into the domain on periodic axes and clamped to the border cells on
+    /// the others. Every particle within `cell width - d` of x is among
+    /// them, d being how far any particle moved since the sort: its sorted
+    /// position is then less than a cell width from x.
+    #[inline]
+    pub fn point_ranges(&self, x: &SVector<f64, D>) -> RangeList {
+        let mut list = RangeList::new();
+        let home = self.coords(&self.wrapped(x));
+        for code in 0..3usize.pow(D as u32 - 1) {
+            self.push_row(&mut list, &home, &row_offsets::<D>(code));
+        }
+        list
+    }
+
+    /// `x` moved by whole periods into [lo, hi) on the periodic axes.
+    #[inline]
+    pub fn wrapped(&self, x: &SVector<f64, D>) -> SVector<f64, D> {
+        let mut y = *x;
+        for d in 0..D {
+            if self.half_period[d].is_finite() {
+                y[d] = self.lo[d] + (x[d] - self.lo[d]).rem_euclid(self.lengths[d]);
+            }
+        }
+        y
+    }
+
+    /// The narrowest cell [m]: a point query of radius r is exact while no
+    /// particle moved more than this minus r since the sort.
+    pub fn min_cell_width(&self) -> f64 {
+        self.cell_size.min()
+    }
+
+    /// Call `found(b, r)` for every particle b within `radius` of the point
+    /// `x` (strictly), with r = x_b - x at the nearest periodic image. Exact
+    /// while radius + (the most any particle moved since the sort) is at
+    /// most `min_cell_width()`; the caller checks that.
+    pub fn for_each_near_point(
+        &self,
+        x: &SVector<f64, D>,
+        pos: &[SVector<f64, D>],
+        radius: f64,
+        mut found: impl FnMut(usize, &SVector<f64, D>),
+    ) {
+        let radius2 = radius * radius;
+        let x = self.wrapped(x);
+        for range in self.point_ranges(&x).iter() {
+            for (b, xb) in pos.iter().enumerate().take(range.end).skip(range.start) {
+                let r = self.separation(xb, &x);
+                if r.norm_squared() < radius2 {
+                    found(b, &r);
+                }
+            }
+        }
+    }
+
     /// The half stencil of particle `a` for pair loops that evaluate each
     /// pair once: the later particles of its own cell and of the next cell
     /// along x, then every row "after" its own (the rows whose last non-zero
@@ -661,6 +718,98 @@ mod tests {
         assert!(expected.iter().any(|&(i, j)| (moved[i as usize][0] - moved[j as usize][0]).abs() > 1.0), "pairs across the period");
         assert_eq!(full, expected);
         assert_eq!(half, expected, "the half stencils hold every pair once");
+    }
+
+    /// The particles within r of each point, by brute force over every
+    /// particle (nearest image on the periodic axes).
+    fn brute_force_near<const D: usize>(
+        x: &[SVector<f64, D>],
+        point: &SVector<f64, D>,
+        radius: f64,
+        l: SVector<f64, D>,
+        periodic: [bool; D],
+    ) -> Vec<usize> {
+        (0..x.len())
+            .filter(|&b| {
+                let mut r = x[b] - point;
+                for d in 0..D {
+                    if periodic[d] {
+                        r[d] -= l[d] * (r[d] / l[d]).round();
+                    }
+                }
+                r.norm_squared() < radius * radius
+            })
+            .collect()
+    }
+
+    /// Point queries against brute force: points inside the domain, on its
+    /// border, outside it (beyond a periodic axis: the image inside counts),
+    /// after the particles moved by up to d since the sort, in 2D and 3D.
+    fn check_point_queries<const D: usize>(l: SVector<f64, D>, periodic: [bool; D], n: usize, seed: u64) {
+        let mut rng = Lcg(seed);
+        let (reach, d) = (0.3, 0.04);
+        let x: Vec<SVector<f64, D>> = (0..n).map(|_| SVector::<f64, D>::from_fn(|k, _| rng.uniform() * l[k])).collect();
+        let mut grid = CellGrid::new(SVector::zeros(), l, reach, periodic).unwrap();
+        let mut order = Vec::new();
+        grid.sort(&x, &mut order);
+        let moved: Vec<SVector<f64, D>> = order
+            .iter()
+            .map(|&i| {
+                let mut y = x[i as usize] + SVector::<f64, D>::from_fn(|_, _| (2.0 * rng.uniform() - 1.0) * d / (D as f64).sqrt());
+                for k in 0..D {
+                    if periodic[k] {
+                        y[k] = y[k].rem_euclid(l[k]);
+                    }
+                }
+                y
+            })
+            .collect();
+        let radius = grid.min_cell_width() - d;
+        assert!(radius > 0.2, "the test's radius is near the kernel support it stands for");
+        // Random points in a box twice the domain's size, centred on it, and points on its faces.
+        let mut points: Vec<SVector<f64, D>> =
+            (0..300).map(|_| SVector::<f64, D>::from_fn(|k, _| (2.0 * rng.uniform() - 0.5) * l[k])).collect();
+        points.push(SVector::zeros());
+        points.push(l);
+        points.push(SVector::<f64, D>::from_fn(|k, _| if k == 0 { -0.5 * radius } else { 0.5 * l[k] }));
+        let mut outside = 0;
+        let mut found_some = 0;
+        for point in &points {
+            let mut found = Vec::new();
+            grid.for_each_near_point(point, &moved, radius, |b, r| {
+                let mut image = moved[b] - point;
+                for k in 0..D {
+                    if periodic[k] {
+                        image[k] -= l[k] * (image[k] / l[k]).round();
+                    }
+                }
+                assert!((r - image).norm() < 1e-12, "r is x_b - x at the nearest image");
+                found.push(b);
+            });
+            found.sort_unstable();
+            assert_eq!(found, brute_force_near(&moved, point, radius, l, periodic), "point {point:?}");
+            outside += (0..D).any(|k| point[k] < 0.0 || point[k] > l[k]) as usize;
+            found_some += !found.is_empty() as usize;
+        }
+        assert!(
+            outside > 100 && found_some > 50,
+            "the points probe the inside and the outside ({outside} outside, {found_some} with neighbours)"
+        );
+    }
+
+    #[test]
+    fn point_queries_match_brute_force_2d() {
+        check_point_queries(Vector2::new(3.0, 2.0), [false, false], 1500, 21);
+        check_point_queries(Vector2::new(3.0, 2.0), [true, false], 1500, 22);
+        check_point_queries(Vector2::new(0.9, 1.0), [true, true], 600, 23);
+    }
+
+    #[test]
+    fn point_queries_match_brute_force_3d() {
+        let l = SVector::<f64, 3>::new(1.2, 1.0, 1.5);
+        check_point_queries(l, [false, false, false], 1500, 31);
+        check_point_queries(l, [true, false, true], 1500, 32);
+        check_point_queries(SVector::<f64, 3>::new(0.9, 1.0, 0.93), [true, true, true], 800, 33);
     }
 
     #[test]

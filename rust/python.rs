@@ -58,7 +58,9 @@ trait AnySimulation: Send + Sync {
     fn dim(&self) -> usize;
     fn len(&self) -> usize;
     fn step(&mut self, n: u64, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError>;
-    fn advance_to(&mut self, t_end: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError>;
+    fn advance_to(&mut self, t_end: f64, pause_at: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError>;
+    /// `points` flattened row-major (M, dim).
+    fn particles_near<'py>(&self, py: Python<'py>, points: &[f64], radius: f64) -> PyResult<Bound<'py, PyDict>>;
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
     fn next_dt(&self) -> f64;
     fn stats(&self) -> RunStats;
@@ -90,8 +92,13 @@ impl<const D: usize> AnySimulation for Simulation<D> {
     fn step(&mut self, n: u64, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
         Simulation::step_or_stop(self, n, stop)
     }
-    fn advance_to(&mut self, t_end: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
-        Simulation::advance_to_or_stop(self, t_end, max_steps, stop)
+    fn advance_to(&mut self, t_end: f64, pause_at: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
+        Simulation::advance_toward(self, t_end, pause_at, max_steps, stop)
+    }
+    fn particles_near<'py>(&self, py: Python<'py>, points: &[f64], radius: f64) -> PyResult<Bound<'py, PyDict>> {
+        let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
+        let found = Simulation::particles_near(self, &points, radius).map_err(|e| to_py_err(py, e))?;
+        near_dict(py, self, &found)
     }
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         checkpoint_dict(py, &self.checkpoint())
@@ -294,15 +301,53 @@ impl PySimulation {
 
     /// Step until `t_end` [s], landing on it exactly, or until `max_steps` steps
     /// (GIL released; Ctrl-C stops it at a step boundary).
-    #[pyo3(signature = (t_end, max_steps = None))]
-    fn advance_to(&mut self, py: Python<'_>, t_end: &Bound<'_, PyAny>, max_steps: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    /// With `pause_at` [s], return after the first step that ends at or
+    /// after it: the steps are those of the call without it, so sampling the
+    /// state at pauses and calling again leaves the run bit for bit unchanged.
+    #[pyo3(signature = (t_end, max_steps = None, *, pause_at = None))]
+    fn advance_to(
+        &mut self,
+        py: Python<'_>,
+        t_end: &Bound<'_, PyAny>,
+        max_steps: Option<&Bound<'_, PyAny>>,
+        pause_at: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         let t_end = real("t_end", t_end)?;
         let max_steps = max_steps.filter(|m| !m.is_none()).map(|m| count("max_steps", m)).transpose()?;
+        let pause_at = match pause_at.filter(|p| !p.is_none()) {
+            None => t_end,
+            Some(p) => real("pause_at", p)?,
+        };
         let first = self.inner.stats().n_steps;
         self.interruptible(py, |sim, stop| {
             let left = max_steps.map(|m| m - (sim.stats().n_steps - first));
-            sim.advance_to(t_end, left, stop)
+            sim.advance_to(t_end, pause_at, left, stop)
         })
+    }
+
+    /// The particles within `radius` [m] (0 < radius <= the kernel support)
+    /// of each of `points` (M, dim) [m], found in the cells around each point
+    /// (cost: the neighbours, not N). A dict of arrays: per pair (P of them,
+    /// point by point) `point` (P,) the point's row, `index` (P,) the
+    /// particle's row in the arrays below, `offset` (P, dim) x_b - point [m]
+    /// at the nearest periodic image; per particle found (K of them) `id`
+    /// (K,) its row in `positions()`, `position` (K, dim) [m], `velocity`
+    /// (K, dim) [m/s], `density` (K,) [kg/m^3], `pressure` (K,) [Pa], `mass`
+    /// (K,) [kg, kg/m in 2D], `kind` (K,) (0 fluid, 1 wall).
+    fn particles_near<'py>(
+        &self,
+        py: Python<'py>,
+        points: PyReadonlyArray2<'py, f64>,
+        radius: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let radius = real("radius", radius)?;
+        let view = points.as_array();
+        let dim = self.inner.dim();
+        if view.ncols() != dim {
+            return Err(PyValueError::new_err(format!("points: expected shape (M, {dim}), got {:?}", view.shape())));
+        }
+        let flat: Vec<f64> = view.iter().copied().collect();
+        self.inner.particles_near(py, &flat, radius)
     }
 
     /// The whole state for a checkpoint: a dict of arrays in the core's
@@ -451,6 +496,42 @@ fn real(name: &str, object: &Bound<'_, PyAny>) -> PyResult<f64> {
         return Err(PyTypeError::new_err(format!("{name}: expected a number, got {}", describe(object))));
     }
     object.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("{name}: expected a number, got {}", describe(object))))
+}
+
+/// The dict of `particles_near`: the pairs point by point, and the fields
+/// of the particles found, each once, in the current order.
+#[allow(clippy::type_complexity)]
+fn near_dict<'py, const D: usize>(
+    py: Python<'py>,
+    sim: &Simulation<D>,
+    found: &[Vec<(usize, SVector<f64, D>)>],
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut rows: Vec<usize> = found.iter().flatten().map(|&(b, _)| b).collect();
+    rows.sort_unstable();
+    rows.dedup();
+    let n_pairs: usize = found.iter().map(Vec::len).sum();
+    let (mut point, mut index, mut offset) = (Vec::with_capacity(n_pairs), Vec::with_capacity(n_pairs), Vec::with_capacity(n_pairs));
+    for (m, near) in found.iter().enumerate() {
+        for &(b, r) in near {
+            point.push(m as i64);
+            // rows holds every b found: the search cannot fail.
+            index.push(rows.binary_search(&b).unwrap_or(0) as i64);
+            offset.push(r);
+        }
+    }
+    let p = sim.particles();
+    let d = PyDict::new(py);
+    d.set_item("point", point.into_pyarray(py))?;
+    d.set_item("index", index.into_pyarray(py))?;
+    d.set_item("offset", matrix_of(py, &offset)?)?;
+    d.set_item("id", rows.iter().map(|&b| p.id[b] as i64).collect::<Vec<i64>>().into_pyarray(py))?;
+    d.set_item("position", matrix_of(py, &rows.iter().map(|&b| p.pos[b]).collect::<Vec<_>>())?)?;
+    d.set_item("velocity", matrix_of(py, &rows.iter().map(|&b| p.vel[b]).collect::<Vec<_>>())?)?;
+    d.set_item("density", rows.iter().map(|&b| p.rho[b]).collect::<Vec<f64>>().into_pyarray(py))?;
+    d.set_item("pressure", rows.iter().map(|&b| sim.pressure_of(p.rho[b])).collect::<Vec<f64>>().into_pyarray(py))?;
+    d.set_item("mass", rows.iter().map(|&b| p.mass[b]).collect::<Vec<f64>>().into_pyarray(py))?;
+    d.set_item("kind", rows.iter().map(|&b| p.kind[b] as u8).collect::<Vec<u8>>().into_pyarray(py))?;
+    Ok(d)
 }
 
 fn matrix_of<'py, const D: usize>(py: Python<'py>, values: &[SVector<f64, D>]) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -562,8 +562,26 @@ impl<const D: usize> Simulation<D> {
     /// (then `SimError::Interrupted`, at a step boundary). The steps are
     /// those of an uninterrupted call: the caller may call again to go on.
     pub fn advance_to_or_stop(&mut self, t_end: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
+        self.advance_toward(t_end, t_end, max_steps, stop)
+    }
+
+    /// `advance_to_or_stop(t_end, ..)`, pausing after the first step that
+    /// ends at or after `pause_at` [s]: the steps are those of the call
+    /// without a pause (each dt depends on the state and t_end only), so a
+    /// caller that samples the state at its pauses and calls again leaves
+    /// the trajectory bit for bit unchanged.
+    pub fn advance_toward(
+        &mut self,
+        t_end: f64,
+        pause_at: f64,
+        max_steps: Option<u64>,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<(), SimError> {
         if !t_end.is_finite() {
             return Err(SimError::invalid("t_end", &format!("must be finite, got {t_end}")));
+        }
+        if pause_at.is_nan() {
+            return Err(SimError::invalid("pause_at", "must be a time, got NaN"));
         }
         if t_end < self.stats.time {
             return Err(SimError::invalid("t_end", &format!("{t_end} s is earlier than the simulated time {} s", self.stats.time)));
@@ -571,7 +589,7 @@ impl<const D: usize> Simulation<D> {
         let start = Instant::now();
         let result = self.in_pool(|s| {
             let mut taken = 0u64;
-            while s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) {
+            while s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) {
                 let mut dt = s.next_dt();
                 let remaining = t_end - s.stats.time;
                 // Avoid a sliver of a last step: split the remainder in two instead.
@@ -585,7 +603,7 @@ impl<const D: usize> Simulation<D> {
                     s.stats.time = t_end;
                 }
                 taken += 1;
-                if s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) && stop() {
+                if s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
             }
@@ -619,6 +637,47 @@ impl<const D: usize> Simulation<D> {
     /// Pressure of each particle in the current order [Pa].
     pub fn pressures(&self) -> Vec<f64> {
         self.particles.rho.iter().map(|&r| self.model.eos.pressure(r)).collect()
+    }
+
+    /// Pressure [Pa] of density `rho` [kg/m^3] by the run's equation of state.
+    pub fn pressure_of(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
+    }
+
+    /// The particles within `radius` [m] (at most the kernel support) of
+    /// each of `points`, strictly: for each point, (row of the particle in
+    /// the current order, x_b - point at the nearest periodic image). Looks
+    /// only in the cells around each point (points outside the domain
+    /// included), so it costs the neighbours found, not N; should the
+    /// particles have moved too far since the last sort for the cells to be
+    /// exact (possible only just after shifting), it scans every particle.
+    #[allow(clippy::type_complexity)]
+    pub fn particles_near(&self, points: &[SVector<f64, D>], radius: f64) -> Result<Vec<Vec<(usize, SVector<f64, D>)>>, SimError> {
+        let support = self.model.kernel.support;
+        if !(radius.is_finite() && radius > 0.0 && radius <= support) {
+            return Err(SimError::invalid("radius", &format!("must be positive and at most the kernel support {support} m, got {radius}")));
+        }
+        check_finite_vectors("points", points)?;
+        let pos = &self.particles.pos;
+        let exact = radius + self.moved <= self.grid.min_cell_width();
+        Ok(points
+            .iter()
+            .map(|x| {
+                let mut found = Vec::new();
+                if exact {
+                    self.grid.for_each_near_point(x, pos, radius, |b, r| found.push((b, *r)));
+                } else {
+                    let x = self.grid.wrapped(x);
+                    for (b, xb) in pos.iter().enumerate() {
+                        let r = self.grid.separation(xb, &x);
+                        if r.norm_squared() < radius * radius {
+                            found.push((b, r));
+                        }
+                    }
+                }
+                found
+            })
+            .collect())
     }
 
     /// One neighbour build alone: sort by cell, reorder, and build the pair
@@ -937,6 +996,66 @@ mod tests {
         state.sorted_pos.swap(0, last);
         let err = Simulation::restore(sim.config().clone(), state).err().unwrap();
         assert!(err.to_string().contains("cell order"), "{err}");
+    }
+
+    /// Pausing at sample times and going on takes the steps of one call.
+    #[test]
+    fn pauses_leave_the_steps_unchanged() {
+        let mut straight = stirred_layer();
+        straight.advance_to(0.02, None).unwrap();
+        let mut paused = stirred_layer();
+        let mut pauses = 0;
+        let mut next = 0.0;
+        while paused.stats().time < 0.02 {
+            next += 3.3e-4;
+            paused.advance_toward(0.02, next, None, &|| false).unwrap();
+            assert!(paused.stats().time >= next.min(0.02));
+            pauses += 1;
+        }
+        assert!(pauses > 10 && paused.stats().n_steps > pauses as u64 / 2);
+        assert_eq!(paused.stats().n_steps, straight.stats().n_steps);
+        assert_eq!(paused.particles().pos, straight.particles().pos);
+        assert_eq!(paused.particles().rho, straight.particles().rho);
+    }
+
+    /// The point query of a running simulation finds what brute force
+    /// finds, also between rebuilds and for points outside the domain.
+    #[test]
+    fn particles_near_points_match_brute_force_during_a_run() {
+        let mut sim = stirred_layer();
+        let support = sim.model.kernel.support;
+        let (lo, hi) = (sim.config.domain_lo, sim.config.domain_hi);
+        let points: Vec<Vector2<f64>> = (0..41)
+            .flat_map(|i| {
+                (0..11).map(move |j| {
+                    Vector2::new(
+                        lo[0] - 0.1 + (hi[0] - lo[0] + 0.2) * i as f64 / 40.0,
+                        lo[1] - 0.1 + (hi[1] - lo[1] + 0.2) * j as f64 / 10.0,
+                    )
+                })
+            })
+            .collect();
+        let mut checked_moved = false;
+        for _ in 0..30 {
+            sim.step(1).unwrap();
+            checked_moved |= sim.moved > 0.0;
+            for radius in [support, 0.5 * support] {
+                let found = sim.particles_near(&points, radius).unwrap();
+                for (x, near) in points.iter().zip(&found) {
+                    let mut rows: Vec<usize> = near.iter().map(|&(b, _)| b).collect();
+                    rows.sort_unstable();
+                    let expected: Vec<usize> =
+                        (0..sim.len()).filter(|&b| sim.grid.separation(&sim.particles().pos[b], x).norm() < radius).collect();
+                    assert_eq!(rows, expected);
+                    for &(b, r) in near {
+                        assert!((r - sim.grid.separation(&sim.particles().pos[b], x)).norm() < 1e-12);
+                    }
+                }
+            }
+        }
+        assert!(checked_moved, "queried between rebuilds");
+        assert!(sim.particles_near(&points, 1.01 * support).is_err());
+        assert!(sim.particles_near(&[Vector2::new(f64::NAN, 0.0)], support).is_err());
     }
 
     #[test]

@@ -98,10 +98,25 @@ class Simulation:
         """Take ``n`` time steps."""
         self._sim.step(n)
 
-    def advance_to(self, t_end: float, max_steps: Optional[int] = None) -> None:
+    def advance_to(self, t_end: float, max_steps: Optional[int] = None, *, pause_at: Optional[float] = None) -> None:
         """Step until the simulated time is ``t_end`` [s] (landing on it exactly;
-        an earlier time than now is a ValueError)."""
-        self._sim.advance_to(t_end, max_steps)
+        an earlier time than now is a ValueError). With ``pause_at`` [s],
+        return after the first step that ends at or after it: the steps are
+        those of the call without it (each dt depends on the state and t_end
+        only), so sampling at pauses leaves the run bit for bit unchanged."""
+        self._sim.advance_to(t_end, max_steps, pause_at=pause_at)
+
+    def particles_near(self, points: ArrayLike, radius: float) -> dict[str, NDArray[Any]]:
+        """The particles within ``radius`` [m] (at most the kernel support)
+        of each of ``points`` (M, D) [m], found in the core's cells around
+        each point (the cost is the neighbours found, not N). A dict: per pair
+        (P, point by point) ``point`` (P,) the point's row, ``index`` (P,) the
+        particle's row in the per-particle arrays, ``offset`` (P, D)
+        x_b - point [m] at the nearest periodic image; per particle found (K)
+        ``id`` (K,) its row in positions(), ``position`` (K, D) [m],
+        ``velocity`` (K, D) [m/s], ``density`` (K,) [kg/m^3], ``pressure``
+        (K,) [Pa], ``mass`` (K,) [kg, kg/m in 2D], ``kind`` (K,)."""
+        return self._sim.particles_near(as_real_array("points", points, 2), radius)
 
     # Checkpoints (docs/checkpoints.md).
     def save(self, path: os.PathLike | str) -> Path:
