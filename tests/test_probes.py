@@ -68,7 +68,7 @@ def test_live_probes_and_frames_agree_and_write_their_files(tmp_path):
     assert summary["pressure"]["samples"] == 9 and summary["level"]["columns"] == ["level1"]
     with open(tmp_path / "pressure.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["t", "p1", "p2"] and len(rows) == 9
+    assert list(rows[0]) == ["t [s]", "p1 [Pa]", "p2 [Pa]"] and len(rows) == 9
     assert (tmp_path / "level.png").stat().st_size > 10_000
     post = [PressureProbe(c, [[0.5, 0.2], [0.0, 0.1]]), VelocityProbe(c, [[0.5, 0.25]]),
             WaterLevelGauge(c, [[0.5]], bottom=0.0, top=0.7)]

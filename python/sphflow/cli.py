@@ -122,7 +122,38 @@ def _add_run_parser(scenes, case: Case) -> None:
                            help="write checkpoint.npz every this much simulated time [s] (default: only when the run stops)")
     run_group.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     run_group.add_argument("--no-picture", action="store_true", help="skip final.png (default: write it)")
+    _probe_options(p)
     _surface_options(p, live=True)
+
+
+def _probe_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("probes", "each writes NAME.csv (t [s] and its values, units in the header) and NAME.png into "
+                                      "--out; docs/probes.md")
+    group.add_argument("--probe", action="append", default=[], metavar="SPEC",
+                       help="a probe, repeatable (default: none). SPEC is TYPE:POSITION[:KEY=VALUE]..., positions and lengths in m: "
+                            "pressure:X,Y[,Z] [Pa] with optional :d=DIAMETER:n=NX,NY[,NZ] (the mean over a sensor face of that "
+                            "diameter on a wall of unit normal n, into the fluid); velocity:X,Y[,Z] [m/s]; level:X[,Y] [m] (the "
+                            "water level on the vertical line at X (2D) or X,Y (3D), optional :bottom=Z0:top=Z1, default the "
+                            "domain's height). Keys of every type: name=NAME (default TYPE1, TYPE2, ...), rate=HZ or rate=step. "
+                            "E.g. --probe pressure:1.61,0.003:d=0.0045:n=-1,0:name=sensor1 --probe level:0.3")
+    group.add_argument("--probe-rate", metavar="HZ", type=_probe_rate,
+                       help="sampling rate of the probes without their own rate [Hz], or 'step' (every step); samples are taken "
+                            "at the end of the first step at or after each 1/HZ, and the run's steps do not change "
+                            "(default: 4 samples per frame)")
+
+
+def _probe_rate(text: str) -> float:
+    import math
+
+    if text == "step":
+        return math.inf
+    try:
+        rate = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a rate in Hz or 'step', got {text!r}") from None
+    if not (math.isfinite(rate) and rate > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive rate in Hz or 'step', got {text!r}")
+    return rate
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -334,9 +365,12 @@ def _flux(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     case = REGISTRY[args.scenario]
+    from .probe_tables import probes_from_options
+
     scene = case.builder(**case_options(args, case), **solver_options(args))
+    asked = probes_from_options(args.probe, scene.config)
     prepare_run_dir(args.out, overwrite=args.overwrite)
-    probes: list[Any] = list(case.probes(scene))
+    probes: list[Any] = list(case.probes(scene)) + asked
     if args.cv is not None or args.box is not None:
         from .flux import ControlVolumeProbe
 
@@ -345,8 +379,12 @@ def _run(args: argparse.Namespace) -> int:
     print(f"sphflow: {scene.name}, {scene.dim}D, {scene.n_fluid} fluid + {scene.n_wall} wall particles, "
           f"dx = {scene.config.spacing:g} m, h = {scene.config.h:g} m, c0 = {scene.config.c0:.4g} m/s -> {args.out}", file=sys.stderr)
     summary = run(scene, args.out, args.t_end, n_frames=args.frames, frame_dt=args.frame_dt, threads=args.threads,
-                  progress=not args.no_progress, probes=probes, picture=not args.no_picture, checkpoint_every=args.checkpoint_every)
+                  progress=not args.no_progress, probes=probes, picture=not args.no_picture, checkpoint_every=args.checkpoint_every,
+                  probe_rate=args.probe_rate)
     _report(summary)
+    for probe in asked:
+        entry = summary.get(probe.name, {})
+        print(f"sphflow: probe {probe.name}: {entry.get('samples', 0)} samples in {probe.name}.csv", file=sys.stderr)
     for probe in probes:
         for line in getattr(probe, "report", list)():
             print(f"sphflow: {line}", file=sys.stderr)

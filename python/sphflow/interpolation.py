@@ -179,26 +179,33 @@ class KernelInterpolator:
         return values, colour, wetness, neighbours
 
     def _linear_weights(self, q, i, j, w, total):
-        """psi_b = w_b (beta_0 + beta . (x_b - x)) with M beta = e_0, M the
-        moment matrix sum_b w_b [1, y_b][1, y_b]^T of the scaled offsets y_b =
-        (x_b - x) / h: then sum psi = 1 and sum psi (x_b - x) = 0."""
-        m, d = q.shape
-        y = (self.state.positions[j] - q[i]) / self.h
-        basis = np.concatenate([np.ones((len(i), 1)), y], axis=1)  # (P, D+1)
-        moments = np.zeros((m, d + 1, d + 1))
-        for a in range(d + 1):
-            for b in range(a, d + 1):
-                moments[:, a, b] = moments[:, b, a] = np.bincount(i, weights=w * basis[:, a] * basis[:, b], minlength=m)
-        good = total > 0
-        # Normalise by the kernel sum so the condition number measures geometry only.
-        scaled = moments[good] / total[good, None, None]
-        condition = np.full(m, np.inf)
-        condition[good] = np.linalg.cond(scaled)
-        usable = condition < MAX_CONDITION
-        beta = np.zeros((m, d + 1))
-        rhs = np.zeros((np.count_nonzero(usable), d + 1))
-        rhs[:, 0] = 1.0
-        beta[usable] = np.linalg.solve(moments[usable], rhs[..., None])[..., 0]
-        shepard = good & ~usable
-        beta[shepard, 0] = 1.0 / total[shepard]
-        return w * np.einsum("pk,pk->p", basis, beta[i])
+        return corrected_weights(len(q), i, (self.state.positions[j] - q[i]) / self.h, w, total)
+
+
+def corrected_weights(m: int, i: NDArray[np.int64], y: NDArray[np.float64], w: NDArray[np.float64],
+                      total: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The first-order corrected weights of P pairs (point i[p], particle b)
+    of M points, from the kernel weights w (P,) = V_b W, their sums per point
+    total (M,), and the scaled offsets y (P, D) = (x_b - x) / h:
+    psi_b = w_b (beta_0 + beta . y_b) with M beta = e_0, M the moment matrix
+    sum_b w_b [1, y_b][1, y_b]^T; then sum psi = 1 and sum psi y = 0. Where
+    M is ill-conditioned (MAX_CONDITION) psi is Shepard's, w / total."""
+    d = y.shape[1]
+    basis = np.concatenate([np.ones((len(i), 1)), y], axis=1)  # (P, D+1)
+    moments = np.zeros((m, d + 1, d + 1))
+    for a in range(d + 1):
+        for b in range(a, d + 1):
+            moments[:, a, b] = moments[:, b, a] = np.bincount(i, weights=w * basis[:, a] * basis[:, b], minlength=m)
+    good = total > 0
+    # Normalise by the kernel sum so the condition number measures geometry only.
+    scaled = moments[good] / total[good, None, None]
+    condition = np.full(m, np.inf)
+    condition[good] = np.linalg.cond(scaled)
+    usable = condition < MAX_CONDITION
+    beta = np.zeros((m, d + 1))
+    rhs = np.zeros((np.count_nonzero(usable), d + 1))
+    rhs[:, 0] = 1.0
+    beta[usable] = np.linalg.solve(moments[usable], rhs[..., None])[..., 0]
+    shepard = good & ~usable
+    beta[shepard, 0] = 1.0 / total[shepard]
+    return w * np.einsum("pk,pk->p", basis, beta[i])

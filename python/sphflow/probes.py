@@ -11,11 +11,20 @@ from a finished run's frames.
 
 Each is a run probe (``sphflow.run(scene, out, t_end, probes=[...])``) that
 writes ``NAME.csv`` and ``NAME.png`` and returns its summary entry; the same
-probe reads a finished run with :func:`probe_run`. Point values come from
-:class:`sphflow.interpolation.KernelInterpolator`: pressures with the
-first-order corrected interpolant (exact for the hydrostatic field, also on
-a wall face and in a corner, falling back to Shepard where its fit is
-ill-conditioned), velocities with Shepard.
+probe reads a finished run with :func:`probe_run`. With a ``rate`` [Hz] (or
+the run's ``probe_rate``) a probe samples live, at the end of the first step
+at or after each multiple of 1/rate (``rate=math.inf``: every step), without
+changing the run's steps (docs/probes.md). Either way a sample touches only
+the particles within the kernel support of the probe's points: the core's
+cell grid finds them (``Simulation.particles_near``), and a frame's particles
+are searched with a kd-tree; both give the same :class:`Neighbourhood`, from
+which every probe evaluates.
+
+Point values: pressures with the first-order corrected interpolant (exact
+for the hydrostatic field, also on a wall face and in a corner, falling back
+to Shepard where its fit is ill-conditioned), velocities with Shepard, both
+over the fluid particles (the formulas of
+:class:`sphflow.interpolation.KernelInterpolator`).
 
 A point is wet where the fluid fills at least half of the space around it
 that is not wall: c_fluid >= (1 - c_wall) / 2, with c the kernel sums of the
@@ -30,7 +39,10 @@ Dry points read 0.
 from __future__ import annotations
 
 import csv
+import math
 import os
+import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
@@ -38,7 +50,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import SolverConfig
-from .interpolation import KernelInterpolator
+from .interpolation import corrected_weights
 from .io import atomic_path
 from .kernels import kernel_w
 from .state import ParticleState, checked_array
@@ -46,54 +58,178 @@ from .state import ParticleState, checked_array
 #: Points per sensor face (its diameter split evenly; 2D: a segment, 3D: rings of a disc).
 SENSOR_POINTS_2D = 9
 
+#: During a run a probe's chart is redrawn with its CSV at most this often
+#: [s of wall-clock time] (a chart takes a good fraction of a second); it is
+#: always drawn when the run stops.
+CHART_INTERVAL_S = 30.0
+
+
+@dataclass(frozen=True)
+class Neighbourhood:
+    """The particles within the kernel support of M points: P pairs, pair p
+    joining point ``point[p]`` and particle ``index[p]``, with ``offset[p]``
+    = x_b - x (D,) [m] (at the nearest periodic image when read live); and
+    per particle found (K of them) ``volume`` (K,) m/rho [m^D], ``fluid``
+    (K,) bool, ``pressure`` (K,) [Pa], ``velocity`` (K, D) [m/s]."""
+
+    n_points: int
+    point: NDArray[np.int64]
+    index: NDArray[np.int64]
+    offset: NDArray[np.float64]
+    volume: NDArray[np.float64]
+    fluid: NDArray[np.bool_]
+    pressure: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+
+    @classmethod
+    def of_state(cls, state: ParticleState, points: NDArray[np.float64], support: float) -> "Neighbourhood":
+        """From a whole particle state (a frame), by a kd-tree search."""
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(points).sparse_distance_matrix(cKDTree(state.positions), support, output_type="ndarray")
+        order = np.lexsort((pairs["j"], pairs["i"]))
+        i, j = pairs["i"][order].astype(np.int64), pairs["j"][order].astype(np.int64)
+        return cls(len(points), i, j, state.positions[j] - points[i], state.volumes, state.fluid, state.pressures, state.velocities)
+
+    @classmethod
+    def of_simulation(cls, sim, points: NDArray[np.float64], support: float) -> "Neighbourhood":
+        """From a running simulation, by the core's cell grid: only the
+        particles near the points are read."""
+        near = sim.particles_near(points, support)
+        return cls(len(points), near["point"], near["index"], near["offset"], near["mass"] / near["density"],
+                   near["kind"] == 0, near["pressure"], near["velocity"])
+
+    def weights(self, h: float, kernel: str) -> NDArray[np.float64]:
+        """V_b W(|x - x_b|, h) of every pair."""
+        dim = self.offset.shape[1]
+        return kernel_w(np.sqrt(np.einsum("pd,pd->p", self.offset, self.offset)), h, dim, kernel) * self.volume[self.index]
+
+    def colours(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The fluid's and the walls' kernel sums (M,) at the points."""
+        fluid = self.fluid[self.index]
+        c_fluid = np.bincount(self.point[fluid], weights=w[fluid], minlength=self.n_points)
+        c_wall = np.bincount(self.point[~fluid], weights=w[~fluid], minlength=self.n_points)
+        return c_fluid, c_wall
+
+
+def _wet(c_fluid: NDArray[np.float64], c_wall: NDArray[np.float64]) -> NDArray[np.bool_]:
+    return (c_fluid > 0) & (c_fluid >= 0.5 * np.clip(1.0 - c_wall, 0.0, 1.0))
+
+
+def _check_rate(rate: Any) -> Optional[float]:
+    """A sampling rate [Hz]: None (the run's), a positive number, or math.inf (every step)."""
+    if rate is None:
+        return None
+    if isinstance(rate, bool) or not isinstance(rate, (int, float, np.floating, np.integer)):
+        raise TypeError(f"rate: expected a rate in Hz (or math.inf: every step), got {rate!r}")
+    rate = float(rate)
+    if not rate > 0:
+        raise ValueError(f"rate: must be a positive rate in Hz (or math.inf: every step), got {rate}")
+    return rate
+
 
 class _Probe:
     """What the probes share: the run's kernel, the sample times and values,
-    the CSV and the chart."""
+    the neighbourhood of the probe's points, the CSV and the chart."""
 
     #: The column names of one sample's values (set by each probe).
     columns: list[str]
     unit: str
     quantity: str
+    #: The probe's type in tables (docs/probes.md).
+    kind: str
 
-    def __init__(self, config: SolverConfig, name: str) -> None:
+    def __init__(self, config: SolverConfig, name: str, rate: Optional[float] = None) -> None:
         if not isinstance(config, SolverConfig):
             raise TypeError(f"config: expected a SolverConfig (scene.config), got {type(config).__name__}")
-        if not name or any(c in name for c in "/\\") or name.startswith("."):
+        if not isinstance(name, str) or not name or any(c in name for c in "/\\") or name.startswith("."):
             raise ValueError(f"name: must be a plain file stem, got {name!r}")
         self.config, self.name = config, name
+        self.rate = _check_rate(rate)
         self.dim = len(config.domain_lo)
         self.t: list[float] = []
         self.values: list[NDArray[np.float64]] = []
+        self._lines: list[str] = []
+        self._chart_drawn = -math.inf
 
-    def measure(self, state: ParticleState) -> NDArray[np.float64]:
+    #: The points whose neighbourhood a sample reads (Q, D), set by each probe.
+    _query: NDArray[np.float64]
+
+    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
         raise NotImplementedError
 
-    def sample(self, t: float, sim) -> None:
-        self.record(t, ParticleState.from_simulation(sim))
+    def spec(self) -> dict[str, Any]:
+        """The probe as a table of :func:`probes_from_table` (summary.json keeps it; resume rebuilds from it)."""
+        raise NotImplementedError
 
-    def record(self, t: float, state: ParticleState) -> None:
+    def measure(self, state: ParticleState) -> NDArray[np.float64]:
+        """The probe's values in ``state`` (a whole frame)."""
         if state.dim != self.dim:
             raise ValueError(f"the probe is {self.dim}D but the particles are {state.dim}D")
+        return self.evaluate(Neighbourhood.of_state(state, self._query, self.config.support))
+
+    def sample(self, t: float, sim) -> None:
+        """Record the values at time ``t`` of a running simulation, reading
+        only the particles near the probe."""
+        if sim.dim != self.dim:
+            raise ValueError(f"the probe is {self.dim}D but the simulation is {sim.dim}D")
+        self._append(t, self.evaluate(Neighbourhood.of_simulation(sim, self._query, self.config.support)))
+
+    def record(self, t: float, state: ParticleState) -> None:
+        """Record the values at time ``t`` of ``state``."""
+        self._append(t, self.measure(state))
+
+    def _append(self, t: float, values: NDArray[np.float64]) -> None:
+        values = np.asarray(values, dtype=np.float64)
         self.t.append(float(t))
-        self.values.append(np.asarray(self.measure(state), dtype=np.float64))
+        self.values.append(values)
+        self._lines.append(",".join([f"{float(t):.17g}"] + [f"{x:.9g}" for x in values]) + "\n")
 
     def table(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(t (S,) [s], values (S, K)) of every sample."""
         return np.array(self.t), np.array(self.values).reshape(len(self.t), len(self.columns))
 
+    def header(self) -> list[str]:
+        """The CSV's header: the column names with their units."""
+        return ["t [s]"] + [f"{c} [{self.unit}]" for c in self.columns]
+
+    def flush(self, out_dir: os.PathLike | str, chart: bool = False) -> None:
+        """Write NAME.csv with every sample so far (atomically), and the
+        chart if ``chart`` or CHART_INTERVAL_S has passed since the last."""
+        out = Path(out_dir)
+        with atomic_path(out / f"{self.name}.csv") as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
+            f.write(",".join(self.header()) + "\n")
+            f.writelines(self._lines)
+            f.flush()
+            os.fsync(f.fileno())
+        if chart or time.monotonic() - self._chart_drawn > CHART_INTERVAL_S:
+            t, v = self.table()
+            self._chart(out / f"{self.name}.png", t, v)
+            self._chart_drawn = time.monotonic()
+
+    def resume(self, out_dir: os.PathLike | str, t: float) -> None:
+        """Take up the record in ``out_dir``/NAME.csv up to time ``t`` [s]
+        (a resumed run's checkpoint; later rows are sampled again)."""
+        path = Path(out_dir) / f"{self.name}.csv"
+        if not path.is_file():
+            raise ValueError(f"{path}: the probe's record is missing; cannot resume it")
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        if not rows or rows[0] != self.header():
+            raise ValueError(f"{path}: its header is not the probe's {self.header()}")
+        self.t, self.values, self._lines = [], [], []
+        for row in rows[1:]:
+            if float(row[0]) <= t:
+                self.t.append(float(row[0]))
+                self.values.append(np.array([float(x) for x in row[1:]]))
+                self._lines.append(",".join(row) + "\n")
+
     def finish(self, out_dir: os.PathLike | str) -> dict[str, Any]:
         """Write NAME.csv and NAME.png; the summary entry {NAME: {...}}."""
-        out = Path(out_dir)
+        self.flush(out_dir, chart=True)
         t, v = self.table()
-        csv_path = out / f"{self.name}.csv"
-        with atomic_path(csv_path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(["t"] + self.columns)
-            writer.writerows([[f"{ti:.9g}"] + [f"{x:.9g}" for x in row] for ti, row in zip(t, v)])
-        chart = self._chart(out / f"{self.name}.png", t, v)
-        entry = {"kind": type(self).__name__, "samples": len(t), "columns": self.columns, "unit": self.unit,
-                 "files": {"csv": csv_path.name, "chart": chart.name}}
+        entry: dict[str, Any] = {"kind": type(self).__name__, "samples": len(t), "columns": self.columns, "unit": self.unit,
+                                 "files": {"csv": f"{self.name}.csv", "chart": f"{self.name}.png"}, "spec": self.spec()}
         if len(t):
             entry["max"] = [float(x) for x in np.nanmax(v, axis=0)]
             entry["min"] = [float(x) for x in np.nanmin(v, axis=0)]
@@ -118,6 +254,12 @@ class _Probe:
         plt.close(fig)
         return path
 
+    def _base_spec(self) -> dict[str, Any]:
+        spec: dict[str, Any] = {"type": self.kind, "name": self.name}
+        if self.rate is not None:
+            spec["rate"] = "step" if math.isinf(self.rate) else self.rate
+        return spec
+
 
 def _points(name: str, points: ArrayLike, dim: int) -> NDArray[np.float64]:
     p = np.asarray(points, dtype=float) if np.asarray(points).dtype.kind in "iuf" else np.asarray(points)
@@ -130,15 +272,19 @@ class PressureProbe(_Probe):
     """Pressure [Pa] at ``points`` (M, D) [m]; with ``sensor_diameter`` [m]
     and the face's unit ``normal`` (D,), each value is the mean over the
     sensor's face (a segment in 2D, a disc in 3D) centred on its point, as a
-    transducer integrates it. Points outside the fluid read 0."""
+    transducer integrates it. Points outside the fluid read 0. ``rate``
+    [Hz]: sample live at this rate (None: the run's; math.inf: every step)."""
 
-    quantity, unit = "pressure", "Pa"
+    quantity, unit, kind = "pressure", "Pa", "pressure"
 
     def __init__(self, config: SolverConfig, points: ArrayLike, *, name: str = "pressure",
-                 sensor_diameter: Optional[float] = None, normal: Optional[Sequence[float]] = None) -> None:
-        super().__init__(config, name)
+                 sensor_diameter: Optional[float] = None, normal: Optional[Sequence[float]] = None,
+                 rate: Optional[float] = None) -> None:
+        super().__init__(config, name, rate)
         self.points = _points("points", points, self.dim)
         self.columns = [f"p{k + 1}" for k in range(len(self.points))]
+        self.sensor_diameter: Optional[float] = None
+        self.normal: Optional[NDArray[np.float64]] = None
         if sensor_diameter is None:
             self._face = np.zeros((1, self.dim))
         else:
@@ -150,14 +296,27 @@ class PressureProbe(_Probe):
             n = checked_array("normal", np.asarray(normal, dtype=float), 1, self.dim)
             if not np.isclose(np.linalg.norm(n), 1.0, rtol=1e-6):
                 raise ValueError(f"normal: must be a unit vector, got length {np.linalg.norm(n):.6g}")
+            self.sensor_diameter, self.normal = d, n
             self._face = _face_offsets(n, d)
-        self._quadrature = (self.points[:, None, :] + self._face[None, :, :]).reshape(-1, self.dim)
+        self._query = (self.points[:, None, :] + self._face[None, :, :]).reshape(-1, self.dim)
 
-    def measure(self, state: ParticleState) -> NDArray[np.float64]:
-        interp = KernelInterpolator(state, self.config.h, self.config.kernel, method="linear", free_surface="none")
-        p = interp.at(self._quadrature, state.pressures).values[:, 0]
-        p = np.where(wet(state, self._quadrature, self.config.h, self.config.kernel), p, 0.0)
+    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
+        h = self.config.h
+        w = near.weights(h, self.config.kernel)
+        c_fluid, c_wall = near.colours(w)
+        fluid = near.fluid[near.index]
+        i, j, wf = near.point[fluid], near.index[fluid], w[fluid]
+        psi = corrected_weights(near.n_points, i, near.offset[fluid] / h, wf, c_fluid)
+        p = np.bincount(i, weights=psi * near.pressure[j], minlength=near.n_points)
+        p = np.where(_wet(c_fluid, c_wall), p, 0.0)
         return p.reshape(len(self.points), len(self._face)).mean(axis=1)
+
+    def spec(self) -> dict[str, Any]:
+        spec = self._base_spec()
+        spec["points"] = self.points.tolist()
+        if self.sensor_diameter is not None and self.normal is not None:
+            spec["diameter"], spec["normal"] = self.sensor_diameter, self.normal.tolist()
+        return spec
 
 
 def _face_offsets(normal: NDArray[np.float64], diameter: float) -> NDArray[np.float64]:
@@ -185,20 +344,31 @@ def _face_offsets(normal: NDArray[np.float64], diameter: float) -> NDArray[np.fl
 
 class VelocityProbe(_Probe):
     """Velocity [m/s] at ``points`` (M, D) [m] (Shepard interpolation of the
-    fluid's velocities; points outside the fluid read 0)."""
+    fluid's velocities; points outside the fluid read 0). ``rate`` as for
+    :class:`PressureProbe`."""
 
-    quantity, unit = "velocity", "m/s"
+    quantity, unit, kind = "velocity", "m/s", "velocity"
 
-    def __init__(self, config: SolverConfig, points: ArrayLike, *, name: str = "velocity") -> None:
-        super().__init__(config, name)
+    def __init__(self, config: SolverConfig, points: ArrayLike, *, name: str = "velocity", rate: Optional[float] = None) -> None:
+        super().__init__(config, name, rate)
         self.points = _points("points", points, self.dim)
         axes = "xyz"[: self.dim]
         self.columns = [f"u{axes[d]}{k + 1}" for k in range(len(self.points)) for d in range(self.dim)]
+        self._query = self.points
 
-    def measure(self, state: ParticleState) -> NDArray[np.float64]:
-        interp = KernelInterpolator(state, self.config.h, self.config.kernel, free_surface="none")
-        u = interp.at(self.points, state.velocities).values
-        return np.where(wet(state, self.points, self.config.h, self.config.kernel)[:, None], u, 0.0).ravel()
+    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
+        w = near.weights(self.config.h, self.config.kernel)
+        c_fluid, c_wall = near.colours(w)
+        fluid = near.fluid[near.index]
+        i, j, wf = near.point[fluid], near.index[fluid], w[fluid]
+        psi = wf / np.where(c_fluid > 0, c_fluid, 1.0)[i]
+        u = np.stack([np.bincount(i, weights=psi * near.velocity[j, d], minlength=near.n_points) for d in range(self.dim)], axis=1)
+        return np.where(_wet(c_fluid, c_wall)[:, None], u, 0.0).ravel()
+
+    def spec(self) -> dict[str, Any]:
+        spec = self._base_spec()
+        spec["points"] = self.points.tolist()
+        return spec
 
 
 class WaterLevelGauge(_Probe):
@@ -207,12 +377,13 @@ class WaterLevelGauge(_Probe):
     in 3D), between ``bottom`` and ``top`` [m]: the highest height where the
     fluid's kernel sum falls through 1/2, found on points a quarter spacing
     apart and linearly interpolated between them. A line with no water above
-    ``bottom`` reads ``bottom``."""
+    ``bottom`` reads ``bottom``. ``rate`` as for :class:`PressureProbe`."""
 
-    quantity, unit = "water level", "m"
+    quantity, unit, kind = "water level", "m", "level"
 
-    def __init__(self, config: SolverConfig, positions: ArrayLike, *, bottom: float, top: float, name: str = "level") -> None:
-        super().__init__(config, name)
+    def __init__(self, config: SolverConfig, positions: ArrayLike, *, bottom: float, top: float, name: str = "level",
+                 rate: Optional[float] = None) -> None:
+        super().__init__(config, name, rate)
         self.positions = _points("positions", positions, self.dim - 1)
         self.bottom, self.top = float(bottom), float(top)
         if not (np.isfinite(self.bottom) and np.isfinite(self.top) and self.top > self.bottom):
@@ -220,12 +391,18 @@ class WaterLevelGauge(_Probe):
         n = int(np.ceil((self.top - self.bottom) / (0.25 * config.spacing))) + 1
         self.heights = np.linspace(self.bottom, self.top, n)
         self.columns = [f"level{k + 1}" for k in range(len(self.positions))]
+        m = len(self.positions)
+        self._query = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
 
-    def measure(self, state: ParticleState) -> NDArray[np.float64]:
-        m, n = len(self.positions), len(self.heights)
-        points = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
-        colour = fluid_colour(state, points, self.config.h, self.config.kernel).reshape(m, n)
+    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
+        c_fluid, _ = near.colours(near.weights(self.config.h, self.config.kernel))
+        colour = c_fluid.reshape(len(self.positions), len(self.heights))
         return np.array([_last_crossing(self.heights, c, 0.5) for c in colour])
+
+    def spec(self) -> dict[str, Any]:
+        spec = self._base_spec()
+        spec.update(points=self.positions.tolist(), bottom=self.bottom, top=self.top)
+        return spec
 
 
 def _last_crossing(z: NDArray[np.float64], c: NDArray[np.float64], level: float) -> float:
@@ -242,27 +419,20 @@ def _last_crossing(z: NDArray[np.float64], c: NDArray[np.float64], level: float)
 def fluid_colour(state: ParticleState, points: ArrayLike, h: float, kernel: str = "wendland_c2") -> NDArray[np.float64]:
     """The fluid's kernel sum sum_b V_b W(x - x_b) over fluid particles b at
     ``points`` (M, D): 1 inside the fluid, 1/2 at its free surface."""
-    return _colour(state, points, h, kernel, state.fluid)
+    return _state_colours(state, points, h, kernel)[0]
 
 
 def wet(state: ParticleState, points: ArrayLike, h: float, kernel: str = "wendland_c2") -> NDArray[np.bool_]:
     """Whether the fluid fills at least half of the non-wall space around each
     point (see the module doc): c_fluid >= (1 - c_wall) / 2, and c_fluid > 0."""
-    c_fluid = _colour(state, points, h, kernel, state.fluid)
-    c_wall = _colour(state, points, h, kernel, ~state.fluid)
-    return (c_fluid > 0) & (c_fluid >= 0.5 * np.clip(1.0 - c_wall, 0.0, 1.0))
+    return _wet(*_state_colours(state, points, h, kernel))
 
 
-def _colour(state: ParticleState, points: ArrayLike, h: float, kernel: str, which: NDArray[np.bool_]) -> NDArray[np.float64]:
-    from scipy.spatial import cKDTree
+def _state_colours(state: ParticleState, points: ArrayLike, h: float, kernel: str):
+    from .config import SUPPORT_PER_H
 
-    q = _points("points", points, state.dim)
-    x, volumes = state.positions[which], state.volumes[which]
-    if len(x) == 0:
-        return np.zeros(len(q))
-    pairs = cKDTree(q).sparse_distance_matrix(cKDTree(x), 2.0 * float(h), output_type="ndarray")
-    w = kernel_w(pairs["v"], h, state.dim, kernel) * volumes[pairs["j"]]
-    return np.bincount(pairs["i"], weights=w, minlength=len(q))
+    near = Neighbourhood.of_state(state, _points("points", points, state.dim), SUPPORT_PER_H * float(h))
+    return near.colours(near.weights(float(h), kernel))
 
 
 def probe_run(run_dir: os.PathLike | str, probes: Sequence[_Probe], out_dir: Optional[os.PathLike | str] = None) -> dict[str, Any]:
@@ -284,3 +454,9 @@ def probe_run(run_dir: os.PathLike | str, probes: Sequence[_Probe], out_dir: Opt
     for probe in probes:
         summary.update(probe.finish(out))
     return summary
+
+
+from .probe_tables import ProbeSpec, parse_probe_option, probes_from_table  # noqa: E402  (they build the probes above)
+
+__all__ = ["Neighbourhood", "PressureProbe", "ProbeSpec", "VelocityProbe", "WaterLevelGauge", "fluid_colour", "parse_probe_option",
+           "probe_run", "probes_from_table", "wet"]

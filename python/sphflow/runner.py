@@ -44,6 +44,12 @@ class Probe(Protocol):
         ...
 
 
+#: summary.json's own entries (a probe's entry is keyed by its name).
+SUMMARY_KEYS = frozenset({"sphflow_version", "scene", "status", "error", "warnings", "dim", "n_particles", "n_fluid", "n_wall", "n_steps",
+                          "n_neighbor_builds", "t_end", "t_end_requested", "wall_s", "phase_s", "elapsed_s", "particle_steps_per_s",
+                          "dt_min", "dt_max", "max_density_deviation", "n_frames", "threads", "machine", "params", "config", "plan",
+                          "probes", "final_png_renderer"})
+
 #: The checkpoint a run keeps in its directory (replaced atomically each time).
 CHECKPOINT_NAME = "checkpoint.npz"
 
@@ -115,6 +121,7 @@ def run(
     probes: Sequence[Probe] = (),
     picture: bool = True,
     checkpoint_every: Optional[float] = None,
+    probe_rate: Optional[float] = None,
     **solver_options: Any,
 ) -> dict[str, Any]:
     """Run ``scene`` to ``t_end`` [s], writing into ``out_dir`` (every file
@@ -128,7 +135,15 @@ def run(
     - ``checkpoint.npz`` every ``checkpoint_every`` simulated seconds (if
       given) and at every stop but a divergence (see :func:`resume`);
     - ``final.png`` (the last frame coloured by speed), unless picture=False;
-    - whatever the probes write (sampled n_frames * samples_per_frame times).
+    - whatever the probes write. A probe with a ``rate`` [Hz] (the probes
+      of :mod:`sphflow.probes`; ``probe_rate`` gives one to those without)
+      samples live: at t = 0 and at the end of the first step at or after
+      each multiple of 1/rate (math.inf: every step), without changing the
+      steps the run takes; the others are sampled n_frames *
+      samples_per_frame times. The probes of :mod:`sphflow.probes` (and
+      :class:`sphflow.probes.ProbeSpec` tables, built with the scene's
+      settings) rewrite their CSV with every frame and checkpoint, are
+      listed in summary.json's ``probes``, and are continued by ``resume``.
 
     Returns the summary. Raises DivergenceError (after writing everything,
     plus ``frames/diverged.vtp`` with the failed state) if the run diverges,
@@ -141,13 +156,14 @@ def run(
     n_frames = _count("n_frames", n_frames)
     samples_per_frame = _count("samples_per_frame", samples_per_frame)
     _check_interval(checkpoint_every)
+    probes = _run_probes(probes, scene, probe_rate)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sim = scene.simulation(threads=threads, **solver_options)
     if frame_dt is not None:
         _sample_times(float(t_end), n_frames, samples_per_frame, frame_dt)  # checks frame_dt before anything is written
     plan = {"t_end": float(t_end), "n_samples": n_frames * samples_per_frame, "samples_per_frame": samples_per_frame,
-            "checkpoint_every": checkpoint_every, "frame_dt": frame_dt}
+            "checkpoint_every": checkpoint_every, "frame_dt": frame_dt, "probe_rate": probe_rate}
     info = {"scene": scene.name, "dim": scene.dim, "n_fluid": scene.n_fluid, "n_wall": scene.n_wall, "params": scene.params}
     frames = FrameSeries(out)
     return _drive(info, sim, frames, plan, float(t_end), out, progress=progress, probes=probes, picture=picture, first=True)
@@ -158,8 +174,10 @@ def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads
     """Continue the run in ``run_dir`` from its checkpoint to ``t_end`` [s]
     (default: the time it was asked to reach). The steps are those the run
     would have taken had it never stopped, bit for bit, on any thread
-    count. Frames after the checkpoint are replaced; probes (the front, a
-    control volume) are not resumed."""
+    count. Frames after the checkpoint are replaced. The probes listed in
+    summary.json's ``probes`` go on: their records are kept up to the
+    checkpoint's time and continued, sample for sample as had the run never
+    stopped; other probes (the front, a control volume) are not resumed."""
     out = Path(run_dir)
     path = out / CHECKPOINT_NAME
     if not path.is_file():
@@ -177,8 +195,106 @@ def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads
         raise ValueError(f"--t-end: must be a finite time, got {target!r}")
     if target < sim.time:
         raise ValueError(f"--t-end: {target:g} s is earlier than the checkpoint's time {sim.time:g} s")
+    from .probes import probes_from_table
+
+    try:
+        probes = probes_from_table(old.get("probes", []), sim.config, where=f"{summary_path}: probes")
+        for probe in probes:
+            probe.resume(out, sim.time)
+    except (ValueError, TypeError, OSError) as err:
+        raise ValueError(f"cannot resume the probes: {err}") from None
     frames = FrameSeries(out, keep_until=sim.time)
-    return _drive(info, sim, frames, plan, float(target), out, progress=progress, probes=(), picture=picture, first=False)
+    return _drive(info, sim, frames, plan, float(target), out, progress=progress, probes=probes, picture=picture, first=False)
+
+
+def _run_probes(probes: Sequence[Any], scene: Scene, probe_rate: Optional[float]) -> list[Any]:
+    """The run's probes: tables built with the scene's settings, and
+    ``probe_rate`` [Hz] given to the live-capable ones without a rate."""
+    from .probes import ProbeSpec, _check_rate, _Probe
+
+    try:
+        probe_rate = _check_rate(probe_rate)
+    except (TypeError, ValueError) as err:
+        raise type(err)(f"probe_rate: {str(err).partition(': ')[2]}") from None
+    built = [p.build(scene.config) if isinstance(p, ProbeSpec) else p for p in probes]
+    names = [p.name for p in built if isinstance(p, _Probe)]
+    for name in names:
+        if names.count(name) > 1:
+            raise ValueError(f"probes: two probes are named {name!r} (each writes NAME.csv)")
+    for p in built:
+        if isinstance(p, _Probe):
+            if p.name in SUMMARY_KEYS:
+                raise ValueError(f"probes: {p.name!r} names an entry of summary.json; give the probe another name")
+            if p.dim != scene.dim:
+                raise ValueError(f"probes: {p.name!r} is {p.dim}D but the scene is {scene.dim}D")
+            if p.rate is None:
+                p.rate = probe_rate
+    return built
+
+
+class _LiveSchedule:
+    """When the live probes (those with a rate) are due: probe p's k-th
+    sample at k / rate_p, taken at the end of the first step that ends at
+    or after it (to within TOLERANCE of an interval, so that a due time on
+    a frame time is taken there); rate math.inf: after every step. The run
+    pauses at those step ends (``advance_to(..., pause_at=)``), which leaves
+    its steps unchanged."""
+
+    TOLERANCE = 1e-9
+
+    def __init__(self, probes: Sequence[Any], sim: Simulation) -> None:
+        self.probes = [p for p in probes if getattr(p, "rate", None) is not None]
+        # From each probe's last sample: a resumed run takes up the records
+        # where they end, and a sample missed by an interrupt while the
+        # probes were sampling (its state is the checkpoint's) is taken now.
+        self.last = [p.t[-1] if getattr(p, "t", None) else sim.time for p in self.probes]
+        self.due = [self._next(p.rate, last) for p, last in zip(self.probes, self.last)]
+        self.sample_due(sim)
+
+    def _next(self, rate: float, t: float) -> float:
+        """The pause time of the first sample due after time t."""
+        if math.isinf(rate):
+            return math.nextafter(t, math.inf)
+        k = math.floor(t * rate + self.TOLERANCE) + 1
+        return (k - self.TOLERANCE) / rate
+
+    def pause_at(self) -> float:
+        return min(self.due, default=math.inf)
+
+    def sample_due(self, sim: Simulation) -> None:
+        t = sim.time
+        for n, probe in enumerate(self.probes):
+            if t >= self.due[n] and t > self.last[n]:
+                probe.sample(t, sim)
+                self.last[n] = t
+                self.due[n] = self._next(probe.rate, t)
+
+
+def _catch_up(probes: Sequence[Any], times: np.ndarray, sim: Simulation) -> None:
+    """On resume: a probe of the sample grid that misses the sample at the
+    checkpoint's time (an interrupt while the probes were sampling) takes it."""
+    if not np.any(np.isclose(times, sim.time, rtol=1e-12, atol=0.0)):
+        return
+    for probe in probes:
+        if getattr(probe, "rate", None) is None and getattr(probe, "t", None) and probe.t[-1] < sim.time:
+            probe.sample(sim.time, sim)
+
+
+def _advance(sim: Simulation, target: float, live: _LiveSchedule) -> None:
+    """Step to ``target``, sampling the live probes on the way."""
+    while sim.time < target:
+        pause = live.pause_at()
+        if pause < target:
+            sim.advance_to(target, pause_at=pause)
+        else:
+            sim.advance_to(target)
+        live.sample_due(sim)
+
+
+def _flush(probes: Sequence[Any], out: Path) -> None:
+    for probe in probes:
+        if hasattr(probe, "flush"):
+            probe.flush(out)
 
 
 def _check_interval(value: Any) -> None:
@@ -199,9 +315,12 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
     every = plan.get("checkpoint_every")
     started = time.perf_counter()
 
+    specs = [probe.spec() for probe in probes if hasattr(probe, "spec")]
+
     def summary(status: str, error: Optional[str] = None) -> dict[str, Any]:
         s = _summary(info, sim, t_end, status, error, time.perf_counter() - started, len(frames.entries))
         s["plan"] = plan
+        s["probes"] = specs
         return s
 
     status, error = "completed", None
@@ -211,19 +330,27 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
             frames.write(0.0, sim)
             for probe in probes:
                 probe.sample(0.0, sim)
+        _flush(probes, out)
         write_json(out / "summary.json", summary("running"))
+        live = _LiveSchedule(probes, sim)
+        if not first:
+            _catch_up(probes, times, sim)
         next_checkpoint = (math.floor(sim.time / every) + 1) * every if every else math.inf
         bar = _progress_bar(t_end, info["scene"], progress, sim.time)
         for k, t in enumerate(times, start=1):
             if t <= sim.time:
                 continue
-            sim.advance_to(float(t))
+            _advance(sim, float(t), live)
             for probe in probes:
-                probe.sample(float(t), sim)
+                if getattr(probe, "rate", None) is None:
+                    probe.sample(float(t), sim)
             if is_frame[k - 1]:
                 frames.write(float(t), sim)
+                _flush(probes, out)
                 write_json(out / "summary.json", summary("running"))
             if float(t) >= next_checkpoint:
+                # The records reach the checkpoint, so that a resume continues them.
+                _flush(probes, out)
                 sim.save(out / CHECKPOINT_NAME)
                 next_checkpoint = (math.floor(float(t) / every) + 1) * every
             if bar is not None:
