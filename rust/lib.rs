@@ -14,6 +14,7 @@ pub mod kernel;
 pub mod neighbors;
 pub mod pair_list;
 pub mod particles;
+pub mod probe_sums;
 pub mod profile;
 pub mod schedule;
 pub mod setting;

@@ -61,6 +61,7 @@ trait AnySimulation: Send + Sync {
     fn advance_to(&mut self, t_end: f64, pause_at: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError>;
     /// `points` flattened row-major (M, dim).
     fn particles_near<'py>(&self, py: Python<'py>, points: &[f64], radius: f64) -> PyResult<Bound<'py, PyDict>>;
+    fn point_sums<'py>(&self, py: Python<'py>, points: &[f64]) -> PyResult<Bound<'py, PyDict>>;
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
     fn next_dt(&self) -> f64;
     fn stats(&self) -> RunStats;
@@ -99,6 +100,16 @@ impl<const D: usize> AnySimulation for Simulation<D> {
         let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
         let found = Simulation::particles_near(self, &points, radius).map_err(|e| to_py_err(py, e))?;
         near_dict(py, self, &found)
+    }
+    fn point_sums<'py>(&self, py: Python<'py>, points: &[f64]) -> PyResult<Bound<'py, PyDict>> {
+        let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
+        let sums = Simulation::point_sums(self, &points).map_err(|e| to_py_err(py, e))?;
+        let d = PyDict::new(py);
+        d.set_item("c_fluid", sums.iter().map(|s| s.c_fluid).collect::<Vec<f64>>().into_pyarray(py))?;
+        d.set_item("c_wall", sums.iter().map(|s| s.c_wall).collect::<Vec<f64>>().into_pyarray(py))?;
+        d.set_item("pressure", sums.iter().map(|s| s.pressure).collect::<Vec<f64>>().into_pyarray(py))?;
+        d.set_item("velocity", matrix_of(py, &sums.iter().map(|s| s.velocity).collect::<Vec<_>>())?)?;
+        Ok(d)
     }
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         checkpoint_dict(py, &self.checkpoint())
@@ -348,6 +359,23 @@ impl PySimulation {
         }
         let flat: Vec<f64> = view.iter().copied().collect();
         self.inner.particles_near(py, &flat, radius)
+    }
+
+    /// What the probes read at each of `points` (M, dim) [m], from the
+    /// particles within the kernel support (found as by particles_near), in
+    /// a dict of arrays: `c_fluid` (M,) and `c_wall` (M,), the fluid's and
+    /// the walls' kernel sums sum V W; `pressure` (M,) [Pa], the first-order
+    /// corrected interpolant of the fluid's pressure (Shepard's where its
+    /// moment matrix is ill-conditioned); `velocity` (M, dim) [m/s],
+    /// Shepard's of the fluid's velocity. Zeros where no fluid is in reach.
+    fn point_sums<'py>(&self, py: Python<'py>, points: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
+        let view = points.as_array();
+        let dim = self.inner.dim();
+        if view.ncols() != dim {
+            return Err(PyValueError::new_err(format!("points: expected shape (M, {dim}), got {:?}", view.shape())));
+        }
+        let flat: Vec<f64> = view.iter().copied().collect();
+        self.inner.point_sums(py, &flat)
     }
 
     /// The whole state for a checkpoint: a dict of arrays in the core's

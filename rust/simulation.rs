@@ -13,6 +13,7 @@ use crate::integrate;
 use crate::neighbors::CellGrid;
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
+use crate::probe_sums::{point_sums, PointSums};
 use crate::profile::{Lap, PhaseSeconds};
 use crate::stripes::StripePlan;
 use crate::summation::density_summation;
@@ -678,6 +679,15 @@ impl<const D: usize> Simulation<D> {
                 found
             })
             .collect())
+    }
+
+    /// The probes' kernel sums (`probe_sums`) at each of `points`, over the
+    /// particles within the kernel support (`particles_near`).
+    pub fn point_sums(&self, points: &[SVector<f64, D>]) -> Result<Vec<PointSums<D>>, SimError> {
+        let support = self.model.kernel.support;
+        let near = self.particles_near(points, support)?;
+        let eos = &self.model.eos;
+        Ok(near.iter().map(|near| point_sums(&self.model.kernel, self.config.h, near, &self.particles, |rho| eos.pressure(rho))).collect())
     }
 
     /// One neighbour build alone: sort by cell, reorder, and build the pair

@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 
 import sphflow
-from sphflow.probes import PressureProbe, ProbeSpec, VelocityProbe, WaterLevelGauge, parse_probe_option, probe_run, probes_from_table
+from sphflow.probes import (PointSums, PressureProbe, ProbeSpec, VelocityProbe, WaterLevelGauge, parse_probe_option, probe_run,
+                            probes_from_table)
 from sphflow.runner import resume
 from sphflow.scenarios import dam_break, still_tank
+from sphflow.state import ParticleState
 
 RHO0, G = 1000.0, 9.81
 SPHFLOW = [sys.executable, "-m", "sphflow.cli"]
@@ -261,3 +263,24 @@ def test_the_core_query_returns_the_particles_near_each_point():
         sim.particles_near(points, 2 * scene.config.support)
     with pytest.raises(ValueError, match=r"points: expected shape \(M, 2\)"):
         sim.particles_near(np.zeros((2, 3)), 0.1)
+
+
+def test_the_core_sums_equal_the_numpy_sums_everywhere():
+    """Simulation.point_sums (rust/probe_sums.rs) against PointSums over a
+    kd-tree of the whole state, on a grid covering the tank mid-surge:
+    inside the fluid, at its free surface, on the walls, in the corners and
+    outside the domain."""
+    scene = dam_break(dx=0.05, **SMALL)
+    sim = scene.simulation()
+    sim.advance_to(0.2)
+    lo = np.array(scene.config.domain_lo)
+    axes = [np.linspace(lo[0] - 0.1, scene.params["tank_length"] + 0.35, 61), np.linspace(lo[1] - 0.1, 1.2, 41)]
+    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    live = PointSums.of_simulation(sim, points)
+    frame = PointSums.of_state(ParticleState.from_simulation(sim), points, scene.config.h, scene.config.kernel)
+    assert live.wet.sum() > 200 and (~live.wet).sum() > 200
+    np.testing.assert_array_equal(live.wet, frame.wet)
+    np.testing.assert_allclose(live.c_fluid, frame.c_fluid, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(live.c_wall, frame.c_wall, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(live.velocity, frame.velocity, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(live.pressure, frame.pressure, rtol=1e-9, atol=1e-9 * RHO0 * G * scene.params["height"])

@@ -16,9 +16,10 @@ the run's ``probe_rate``) a probe samples live, at the end of the first step
 at or after each multiple of 1/rate (``rate=math.inf``: every step), without
 changing the run's steps (docs/probes.md). Either way a sample touches only
 the particles within the kernel support of the probe's points: the core's
-cell grid finds them (``Simulation.particles_near``), and a frame's particles
-are searched with a kd-tree; both give the same :class:`Neighbourhood`, from
-which every probe evaluates.
+cell grid finds them and the core sums over them (``Simulation.point_sums``,
+rust/probe_sums.rs); a frame's particles are searched with a kd-tree and
+summed here over numpy by the same formulas. Either gives the
+:class:`PointSums` every probe evaluates from.
 
 Point values: pressures with the first-order corrected interpolant (exact
 for the hydrostatic field, also on a wall face and in a corner, falling back
@@ -99,21 +100,54 @@ class Neighbourhood:
         return cls(len(points), near["point"], near["index"], near["offset"], near["mass"] / near["density"],
                    near["kind"] == 0, near["pressure"], near["velocity"])
 
-    def weights(self, h: float, kernel: str) -> NDArray[np.float64]:
-        """V_b W(|x - x_b|, h) of every pair."""
-        dim = self.offset.shape[1]
-        return kernel_w(np.sqrt(np.einsum("pd,pd->p", self.offset, self.offset)), h, dim, kernel) * self.volume[self.index]
 
-    def colours(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The fluid's and the walls' kernel sums (M,) at the points."""
-        fluid = self.fluid[self.index]
-        c_fluid = np.bincount(self.point[fluid], weights=w[fluid], minlength=self.n_points)
-        c_wall = np.bincount(self.point[~fluid], weights=w[~fluid], minlength=self.n_points)
-        return c_fluid, c_wall
+@dataclass(frozen=True)
+class PointSums:
+    """What the probes read at M points: ``c_fluid`` (M,) and ``c_wall``
+    (M,), the fluid's and the walls' kernel sums sum_b V_b W; ``pressure``
+    (M,) [Pa], the first-order corrected interpolant of the fluid's
+    pressure (Shepard's where its moment matrix is ill-conditioned);
+    ``velocity`` (M, D) [m/s], Shepard's interpolant of the fluid's
+    velocity; zeros where no fluid particle is in reach. Computed by the
+    core during a run (``Simulation.point_sums``, rust/probe_sums.rs) and
+    here over numpy for frames: the same formulas."""
 
+    c_fluid: NDArray[np.float64]
+    c_wall: NDArray[np.float64]
+    pressure: NDArray[np.float64]
+    velocity: NDArray[np.float64]
 
-def _wet(c_fluid: NDArray[np.float64], c_wall: NDArray[np.float64]) -> NDArray[np.bool_]:
-    return (c_fluid > 0) & (c_fluid >= 0.5 * np.clip(1.0 - c_wall, 0.0, 1.0))
+    @classmethod
+    def of_simulation(cls, sim, points: NDArray[np.float64]) -> "PointSums":
+        """From a running simulation: the core sums over the particles near each point only."""
+        sums = sim.point_sums(points)
+        return cls(sums["c_fluid"], sums["c_wall"], sums["pressure"], sums["velocity"])
+
+    @classmethod
+    def of_neighbourhood(cls, near: Neighbourhood, h: float, kernel: str) -> "PointSums":
+        m, dim = near.n_points, near.offset.shape[1]
+        w = kernel_w(np.sqrt(np.einsum("pd,pd->p", near.offset, near.offset)), h, dim, kernel) * near.volume[near.index]
+        fluid = near.fluid[near.index]
+        c_fluid = np.bincount(near.point[fluid], weights=w[fluid], minlength=m)
+        c_wall = np.bincount(near.point[~fluid], weights=w[~fluid], minlength=m)
+        i, j, wf = near.point[fluid], near.index[fluid], w[fluid]
+        psi = corrected_weights(m, i, near.offset[fluid] / h, wf, c_fluid)
+        pressure = np.bincount(i, weights=psi * near.pressure[j], minlength=m)
+        shepard = wf / np.where(c_fluid > 0, c_fluid, 1.0)[i]
+        velocity = np.stack([np.bincount(i, weights=shepard * near.velocity[j, d], minlength=m) for d in range(dim)], axis=1)
+        return cls(c_fluid, c_wall, pressure, velocity)
+
+    @classmethod
+    def of_state(cls, state: ParticleState, points: NDArray[np.float64], h: float, kernel: str) -> "PointSums":
+        """From a whole particle state (a frame), by a kd-tree search."""
+        from .config import SUPPORT_PER_H
+
+        return cls.of_neighbourhood(Neighbourhood.of_state(state, points, SUPPORT_PER_H * h), h, kernel)
+
+    @property
+    def wet(self) -> NDArray[np.bool_]:
+        """Whether the fluid fills at least half of the non-wall space around each point (the module doc)."""
+        return (self.c_fluid > 0) & (self.c_fluid >= 0.5 * np.clip(1.0 - self.c_wall, 0.0, 1.0))
 
 
 def _check_rate(rate: Any) -> Optional[float]:
@@ -150,12 +184,13 @@ class _Probe:
         self.t: list[float] = []
         self.values: list[NDArray[np.float64]] = []
         self._lines: list[str] = []
-        self._chart_drawn = -math.inf
+        self._chart_drawn: Optional[float] = None
 
     #: The points whose neighbourhood a sample reads (Q, D), set by each probe.
     _query: NDArray[np.float64]
 
-    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
+    def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
+        """The probe's values from the sums at its query points."""
         raise NotImplementedError
 
     def spec(self) -> dict[str, Any]:
@@ -166,14 +201,14 @@ class _Probe:
         """The probe's values in ``state`` (a whole frame)."""
         if state.dim != self.dim:
             raise ValueError(f"the probe is {self.dim}D but the particles are {state.dim}D")
-        return self.evaluate(Neighbourhood.of_state(state, self._query, self.config.support))
+        return self.evaluate(PointSums.of_state(state, self._query, self.config.h, self.config.kernel))
 
     def sample(self, t: float, sim) -> None:
         """Record the values at time ``t`` of a running simulation, reading
         only the particles near the probe."""
         if sim.dim != self.dim:
             raise ValueError(f"the probe is {self.dim}D but the simulation is {sim.dim}D")
-        self._append(t, self.evaluate(Neighbourhood.of_simulation(sim, self._query, self.config.support)))
+        self._append(t, self.evaluate(PointSums.of_simulation(sim, self._query)))
 
     def record(self, t: float, state: ParticleState) -> None:
         """Record the values at time ``t`` of ``state``."""
@@ -202,6 +237,8 @@ class _Probe:
             f.writelines(self._lines)
             f.flush()
             os.fsync(f.fileno())
+        if self._chart_drawn is None:
+            self._chart_drawn = time.monotonic()  # the first chart is due CHART_INTERVAL_S into the run
         if chart or time.monotonic() - self._chart_drawn > CHART_INTERVAL_S:
             t, v = self.table()
             self._chart(out / f"{self.name}.png", t, v)
@@ -300,15 +337,8 @@ class PressureProbe(_Probe):
             self._face = _face_offsets(n, d)
         self._query = (self.points[:, None, :] + self._face[None, :, :]).reshape(-1, self.dim)
 
-    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
-        h = self.config.h
-        w = near.weights(h, self.config.kernel)
-        c_fluid, c_wall = near.colours(w)
-        fluid = near.fluid[near.index]
-        i, j, wf = near.point[fluid], near.index[fluid], w[fluid]
-        psi = corrected_weights(near.n_points, i, near.offset[fluid] / h, wf, c_fluid)
-        p = np.bincount(i, weights=psi * near.pressure[j], minlength=near.n_points)
-        p = np.where(_wet(c_fluid, c_wall), p, 0.0)
+    def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
+        p = np.where(sums.wet, sums.pressure, 0.0)
         return p.reshape(len(self.points), len(self._face)).mean(axis=1)
 
     def spec(self) -> dict[str, Any]:
@@ -356,14 +386,8 @@ class VelocityProbe(_Probe):
         self.columns = [f"u{axes[d]}{k + 1}" for k in range(len(self.points)) for d in range(self.dim)]
         self._query = self.points
 
-    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
-        w = near.weights(self.config.h, self.config.kernel)
-        c_fluid, c_wall = near.colours(w)
-        fluid = near.fluid[near.index]
-        i, j, wf = near.point[fluid], near.index[fluid], w[fluid]
-        psi = wf / np.where(c_fluid > 0, c_fluid, 1.0)[i]
-        u = np.stack([np.bincount(i, weights=psi * near.velocity[j, d], minlength=near.n_points) for d in range(self.dim)], axis=1)
-        return np.where(_wet(c_fluid, c_wall)[:, None], u, 0.0).ravel()
+    def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
+        return np.where(sums.wet[:, None], sums.velocity, 0.0).ravel()
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()
@@ -394,9 +418,8 @@ class WaterLevelGauge(_Probe):
         m = len(self.positions)
         self._query = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
 
-    def evaluate(self, near: Neighbourhood) -> NDArray[np.float64]:
-        c_fluid, _ = near.colours(near.weights(self.config.h, self.config.kernel))
-        colour = c_fluid.reshape(len(self.positions), len(self.heights))
+    def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
+        colour = sums.c_fluid.reshape(len(self.positions), len(self.heights))
         return np.array([_last_crossing(self.heights, c, 0.5) for c in colour])
 
     def spec(self) -> dict[str, Any]:
@@ -419,20 +442,13 @@ def _last_crossing(z: NDArray[np.float64], c: NDArray[np.float64], level: float)
 def fluid_colour(state: ParticleState, points: ArrayLike, h: float, kernel: str = "wendland_c2") -> NDArray[np.float64]:
     """The fluid's kernel sum sum_b V_b W(x - x_b) over fluid particles b at
     ``points`` (M, D): 1 inside the fluid, 1/2 at its free surface."""
-    return _state_colours(state, points, h, kernel)[0]
+    return PointSums.of_state(state, _points("points", points, state.dim), float(h), kernel).c_fluid
 
 
 def wet(state: ParticleState, points: ArrayLike, h: float, kernel: str = "wendland_c2") -> NDArray[np.bool_]:
     """Whether the fluid fills at least half of the non-wall space around each
     point (see the module doc): c_fluid >= (1 - c_wall) / 2, and c_fluid > 0."""
-    return _wet(*_state_colours(state, points, h, kernel))
-
-
-def _state_colours(state: ParticleState, points: ArrayLike, h: float, kernel: str):
-    from .config import SUPPORT_PER_H
-
-    near = Neighbourhood.of_state(state, _points("points", points, state.dim), SUPPORT_PER_H * float(h))
-    return near.colours(near.weights(float(h), kernel))
+    return PointSums.of_state(state, _points("points", points, state.dim), float(h), kernel).wet
 
 
 def probe_run(run_dir: os.PathLike | str, probes: Sequence[_Probe], out_dir: Optional[os.PathLike | str] = None) -> dict[str, Any]:
@@ -458,5 +474,5 @@ def probe_run(run_dir: os.PathLike | str, probes: Sequence[_Probe], out_dir: Opt
 
 from .probe_tables import ProbeSpec, parse_probe_option, probes_from_table  # noqa: E402  (they build the probes above)
 
-__all__ = ["Neighbourhood", "PressureProbe", "ProbeSpec", "VelocityProbe", "WaterLevelGauge", "fluid_colour", "parse_probe_option",
+__all__ = ["Neighbourhood", "PointSums", "PressureProbe", "ProbeSpec", "VelocityProbe", "WaterLevelGauge", "fluid_colour", "parse_probe_option",
            "probe_run", "probes_from_table", "wet"]

@@ -35,7 +35,12 @@ DENSITY_DEVIATION_WARNING = 0.01
 
 
 class Probe(Protocol):
-    """Something measured during a run (e.g. the dam break's surge front)."""
+    """Something measured during a run (e.g. the dam break's surge front).
+    Optional attributes the runner uses where present: ``rate`` [Hz] (not
+    None: sampled live at that rate, math.inf every step), ``flush(out_dir)``
+    (write what was sampled so far; called with every frame and before every
+    checkpoint) and ``spec()`` (the probe's table, listed in summary.json's
+    ``probes`` and rebuilt by resume); see sphflow.probes."""
 
     def sample(self, t: float, sim: Simulation) -> None: ...
 

@@ -118,6 +118,13 @@ class Simulation:
         (K,) [Pa], ``mass`` (K,) [kg, kg/m in 2D], ``kind`` (K,)."""
         return self._sim.particles_near(as_real_array("points", points, 2), radius)
 
+    def point_sums(self, points: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """What the probes read at ``points`` (M, D) [m] from the particles
+        within the kernel support (sphflow.probes.PointSums): ``c_fluid``
+        (M,), ``c_wall`` (M,) kernel sums, ``pressure`` (M,) [Pa] (corrected
+        interpolant of the fluid's), ``velocity`` (M, D) [m/s] (Shepard's)."""
+        return self._sim.point_sums(as_real_array("points", points, 2))
+
     # Checkpoints (docs/checkpoints.md).
     def save(self, path: os.PathLike | str) -> Path:
         """Write the whole state to ``path`` (an .npz checkpoint, written

@@ -1,0 +1,132 @@
+//! Kernel sums at arbitrary points: what the live probes read
+//! (python/sphflow/probes.py, which evaluates the same formulas over numpy
+//! for a run's frames, and whose tests hold the two to round-off).
+//!
+//! At a point x, over the particles b within the kernel support, with
+//! volumes V_b = m_b / rho_b and w_b = V_b W(|x - x_b|, h):
+//!
+//! - the fluid's and the walls' kernel sums c_fluid = sum_fluid w_b,
+//!   c_wall = sum_wall w_b;
+//! - the fluid's velocity by Shepard's interpolant, sum w_b u_b / c_fluid;
+//! - the fluid's pressure by the first-order corrected (moving least
+//!   squares) interpolant, exact for linear fields also beside a wall:
+//!   p(x) = sum w_b (beta_0 + beta . y_b) p_b with y_b = (x_b - x) / h and
+//!   M [beta_0, beta] = e_0, M = sum w_b [1, y_b][1, y_b]^T (Liu & Liu,
+//!   Smoothed Particle Hydrodynamics, 2003, Sec. 5.3 on the reproducing
+//!   condition); where M / c_fluid has a condition number of MAX_CONDITION
+//!   or more, Shepard's interpolant instead.
+
+use nalgebra::{DMatrix, DVector, SVector};
+
+use crate::kernel::Kernel;
+use crate::particles::{Kind, Particles};
+
+/// Condition number (2-norm) of the scaled moment matrix above which the
+/// corrected interpolant falls back to Shepard's (as sphflow.interpolation's
+/// MAX_CONDITION).
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// The sums at one point (zeros where no fluid particle is in reach).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointSums<const D: usize> {
+    pub c_fluid: f64,
+    pub c_wall: f64,
+    /// The corrected interpolant of the fluid's pressure [Pa].
+    pub pressure: f64,
+    /// Shepard's interpolant of the fluid's velocity [m/s].
+    pub velocity: SVector<f64, D>,
+}
+
+/// The sums at a point from its neighbours `near`: (row, x_b - x) as
+/// `Simulation::particles_near` gives them, and the particles' `pressures`.
+pub fn point_sums<const D: usize>(
+    kernel: &Kernel,
+    h: f64,
+    near: &[(usize, SVector<f64, D>)],
+    particles: &Particles<D>,
+    pressure_of: impl Fn(f64) -> f64,
+) -> PointSums<D> {
+    let (mut c_fluid, mut c_wall) = (0.0, 0.0);
+    let mut velocity = SVector::<f64, D>::zeros();
+    let mut moments = DMatrix::<f64>::zeros(D + 1, D + 1);
+    let mut basis = DVector::<f64>::zeros(D + 1);
+    let mut fluid = Vec::with_capacity(near.len());
+    for &(b, r) in near {
+        let w = particles.mass[b] / particles.rho[b] * kernel.w(r.norm());
+        if particles.kind[b] == Kind::Wall {
+            c_wall += w;
+            continue;
+        }
+        c_fluid += w;
+        velocity += particles.vel[b] * w;
+        basis[0] = 1.0;
+        for d in 0..D {
+            basis[d + 1] = r[d] / h;
+        }
+        moments.ger(w, &basis, &basis, 1.0);
+        fluid.push((b, w, basis.clone()));
+    }
+    if c_fluid <= 0.0 {
+        return PointSums { c_fluid, c_wall, pressure: 0.0, velocity: SVector::zeros() };
+    }
+    velocity /= c_fluid;
+    let singular = (&moments / c_fluid).singular_values();
+    let condition = singular.max() / singular.min();
+    let beta = match (condition < MAX_CONDITION).then(|| moments.clone().lu().solve(&unit(D + 1))).flatten() {
+        Some(beta) => beta,
+        None => {
+            let mut shepard = DVector::zeros(D + 1);
+            shepard[0] = 1.0 / c_fluid;
+            shepard
+        }
+    };
+    let pressure = fluid.iter().map(|(b, w, basis)| w * beta.dot(basis) * pressure_of(particles.rho[*b])).sum();
+    PointSums { c_fluid, c_wall, pressure, velocity }
+}
+
+fn unit(n: usize) -> DVector<f64> {
+    let mut e = DVector::zeros(n);
+    e[0] = 1.0;
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::KernelKind;
+    use nalgebra::Vector2;
+
+    /// A lattice of fluid over a floor of walls carrying a linear pressure
+    /// field: the corrected interpolant reproduces it to round-off, on the
+    /// free surface's side and next to the floor too; Shepard's velocity
+    /// reproduces a constant.
+    #[test]
+    fn the_corrected_pressure_is_exact_for_a_linear_field() {
+        let (dx, h) = (0.1, 0.15);
+        let kernel = Kernel::new(KernelKind::WendlandC2, h, 2);
+        let mut particles = Particles::<2>::default();
+        let (rho0, slope) = (1000.0, 3.0);
+        // Densities chosen so that the pressure (p = rho - rho0 here) is linear in x and z.
+        for i in 0..20 {
+            for j in -3..10 {
+                let x = Vector2::new(i as f64 * dx, (j as f64 + 0.5) * dx);
+                let kind = if j < 0 { Kind::Wall } else { Kind::Fluid };
+                particles.pos.push(x);
+                particles.vel.push(Vector2::new(0.5, -0.25));
+                particles.mass.push(dx * dx * rho0);
+                particles.rho.push(rho0 + slope * x[0] - 2.0 * slope * x[1]);
+                particles.kind.push(kind);
+                particles.id.push(particles.id.len() as u32);
+            }
+        }
+        for point in [Vector2::new(1.0, 0.5), Vector2::new(1.0, 0.0), Vector2::new(0.73, 0.93)] {
+            let near: Vec<(usize, Vector2<f64>)> =
+                (0..particles.len()).map(|b| (b, particles.pos[b] - point)).filter(|(_, r)| r.norm() < kernel.support).collect();
+            let sums = point_sums(&kernel, h, &near, &particles, |rho| rho - rho0);
+            let exact = slope * point[0] - 2.0 * slope * point[1];
+            assert!((sums.pressure - exact).abs() < 1e-9, "{point:?}: {} against {exact}", sums.pressure);
+            assert!((sums.velocity - Vector2::new(0.5, -0.25)).norm() < 1e-12);
+            assert!(sums.c_fluid > 0.0 && (point[1] > 0.2 || sums.c_wall > 0.2));
+        }
+    }
+}
