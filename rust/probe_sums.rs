@@ -84,6 +84,58 @@ pub fn point_sums<const D: usize>(
     PointSums { c_fluid, c_wall, pressure, velocity }
 }
 
+/// A set of points sampled during a run at a rate: the sums at every point
+/// at the end of the first step that ends at or after each multiple of
+/// 1/rate (to within TOLERANCE of an interval, so that a due time on a frame
+/// time is taken there), kept until the caller takes them. A rate of
+/// infinity samples after every step. Recording reads the state only.
+#[derive(Clone, Debug)]
+pub struct Recorder<const D: usize> {
+    pub points: Vec<SVector<f64, D>>,
+    rate: f64,
+    /// The time of the last sample [s].
+    last: f64,
+    /// The time from which the next sample is due [s].
+    due: f64,
+    pub times: Vec<f64>,
+    /// points.len() sums per sample, sample after sample.
+    pub sums: Vec<PointSums<D>>,
+}
+
+/// Due times within this fraction of an interval count as reached.
+pub const TOLERANCE: f64 = 1e-9;
+
+impl<const D: usize> Recorder<D> {
+    /// A recorder whose last sample was at `last` [s] (a new record: the
+    /// time it starts at, sampled or not).
+    pub fn new(points: Vec<SVector<f64, D>>, rate: f64, last: f64) -> Recorder<D> {
+        let mut recorder = Recorder { points, rate, last, due: 0.0, times: Vec::new(), sums: Vec::new() };
+        recorder.due = recorder.next_due(last);
+        recorder
+    }
+
+    fn next_due(&self, t: f64) -> f64 {
+        if self.rate.is_infinite() {
+            return t;
+        }
+        let k = (t * self.rate + TOLERANCE).floor() + 1.0;
+        (k - TOLERANCE) / self.rate
+    }
+
+    /// Whether a sample is due at time `t` (after the last).
+    pub fn is_due(&self, t: f64) -> bool {
+        t >= self.due && t > self.last
+    }
+
+    /// Record `sums` as the sample at time `t`.
+    pub fn record(&mut self, t: f64, sums: impl IntoIterator<Item = PointSums<D>>) {
+        self.times.push(t);
+        self.sums.extend(sums);
+        self.last = t;
+        self.due = self.next_due(t);
+    }
+}
+
 fn unit(n: usize) -> DVector<f64> {
     let mut e = DVector::zeros(n);
     e[0] = 1.0;
@@ -92,6 +144,32 @@ fn unit(n: usize) -> DVector<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_recorder_samples_once_per_interval_at_the_first_step_after_its_due_time() {
+        use super::Recorder;
+        use nalgebra::Vector2;
+        let mut r = Recorder::<2>::new(vec![Vector2::zeros()], 100.0, 0.0);
+        let mut t = 0.0;
+        // Steps of 3 ms: intervals of 10 ms get the step end at or after each k / 100 s.
+        for _ in 0..40 {
+            t += 0.003;
+            if r.is_due(t) {
+                r.record(t, []);
+            }
+        }
+        let k: Vec<i64> = r.times.iter().map(|t| (t * 100.0 + 1e-6).floor() as i64).collect();
+        assert_eq!(k, (1..=12).collect::<Vec<i64>>());
+        assert!(r.times.iter().zip(&k).all(|(t, k)| t - *k as f64 / 100.0 < 0.003));
+        // A due time met exactly by a step (a frame time) is taken there.
+        let mut r = Recorder::<2>::new(vec![], 100.0, 0.0);
+        assert!(r.is_due(0.01 * (1.0 - 1e-12)) && !r.is_due(0.0099));
+        r.record(0.01, []);
+        assert!(!r.is_due(0.0195) && r.is_due(0.02));
+        // Every step.
+        let r = Recorder::<2>::new(vec![], f64::INFINITY, 0.5);
+        assert!(!r.is_due(0.5) && r.is_due(0.5 + 1e-9));
+    }
+
     use super::*;
     use crate::kernel::KernelKind;
     use nalgebra::Vector2;

@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
@@ -62,6 +62,8 @@ trait AnySimulation: Send + Sync {
     /// `points` flattened row-major (M, dim).
     fn particles_near<'py>(&self, py: Python<'py>, points: &[f64], radius: f64) -> PyResult<Bound<'py, PyDict>>;
     fn point_sums<'py>(&self, py: Python<'py>, points: &[f64]) -> PyResult<Bound<'py, PyDict>>;
+    fn add_recorder(&mut self, points: &[f64], rate: f64, last: f64) -> Result<usize, SimError>;
+    fn take_records<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>>;
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
     fn next_dt(&self) -> f64;
     fn stats(&self) -> RunStats;
@@ -100,6 +102,24 @@ impl<const D: usize> AnySimulation for Simulation<D> {
         let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
         let found = Simulation::particles_near(self, &points, radius).map_err(|e| to_py_err(py, e))?;
         near_dict(py, self, &found)
+    }
+    fn add_recorder(&mut self, points: &[f64], rate: f64, last: f64) -> Result<usize, SimError> {
+        let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
+        Simulation::add_recorder(self, points, rate, last)
+    }
+    fn take_records<'py>(&mut self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let (times, sums) = Simulation::take_records(self, index).map_err(|e| to_py_err(py, e))?;
+        let (s, q) = (times.len(), if times.is_empty() { 0 } else { sums.len() / times.len() });
+        let grid = |values: Vec<f64>| Array2::from_shape_vec((s, q), values).map_err(|e| PyRuntimeError::new_err(e.to_string()));
+        let velocity: Vec<f64> = sums.iter().flat_map(|x| x.velocity.iter().copied()).collect();
+        let d = PyDict::new(py);
+        d.set_item("time", times.into_pyarray(py))?;
+        d.set_item("c_fluid", grid(sums.iter().map(|x| x.c_fluid).collect())?.into_pyarray(py))?;
+        d.set_item("c_wall", grid(sums.iter().map(|x| x.c_wall).collect())?.into_pyarray(py))?;
+        d.set_item("pressure", grid(sums.iter().map(|x| x.pressure).collect())?.into_pyarray(py))?;
+        let velocity = Array3::from_shape_vec((s, q, D), velocity).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        d.set_item("velocity", velocity.into_pyarray(py))?;
+        Ok(d)
     }
     fn point_sums<'py>(&self, py: Python<'py>, points: &[f64]) -> PyResult<Bound<'py, PyDict>> {
         let points: Vec<SVector<f64, D>> = points.chunks_exact(D).map(SVector::<f64, D>::from_column_slice).collect();
@@ -359,6 +379,42 @@ impl PySimulation {
         }
         let flat: Vec<f64> = view.iter().copied().collect();
         self.inner.particles_near(py, &flat, radius)
+    }
+
+    /// Sample `points` (Q, dim) [m] at the end of the first step at or after
+    /// each multiple of 1/`rate` [Hz] (math.inf: every step), the last
+    /// sample having been at `last` [s] (default: now; a sample already due
+    /// now is taken at once), as point_sums would: the run's steps do not
+    /// change. Returns the recorder's index, for take_records.
+    #[pyo3(signature = (points, rate, last = None))]
+    fn add_recorder(
+        &mut self,
+        py: Python<'_>,
+        points: PyReadonlyArray2<'_, f64>,
+        rate: &Bound<'_, PyAny>,
+        last: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<usize> {
+        let view = points.as_array();
+        let dim = self.inner.dim();
+        if view.ncols() != dim {
+            return Err(PyValueError::new_err(format!("points: expected shape (Q, {dim}), got {:?}", view.shape())));
+        }
+        let rate = real("rate", rate)?;
+        let last = match last.filter(|l| !l.is_none()) {
+            None => self.inner.stats().time,
+            Some(l) => real("last", l)?,
+        };
+        let flat: Vec<f64> = view.iter().copied().collect();
+        self.inner.add_recorder(&flat, rate, last).map_err(|e| to_py_err(py, e))
+    }
+
+    /// The samples recorder `index` took since the last call: `time` (S,)
+    /// [s], and at each of its Q points, as point_sums gives them,
+    /// `c_fluid` (S, Q), `c_wall` (S, Q), `pressure` (S, Q) [Pa],
+    /// `velocity` (S, Q, dim) [m/s].
+    fn take_records<'py>(&mut self, py: Python<'py>, index: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let index = count("index", index)? as usize;
+        self.inner.take_records(py, index)
     }
 
     /// What the probes read at each of `points` (M, dim) [m], from the

@@ -13,7 +13,7 @@ use crate::integrate;
 use crate::neighbors::CellGrid;
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
-use crate::probe_sums::{point_sums, PointSums};
+use crate::probe_sums::{point_sums, PointSums, Recorder};
 use crate::profile::{Lap, PhaseSeconds};
 use crate::stripes::StripePlan;
 use crate::summation::density_summation;
@@ -100,6 +100,8 @@ pub struct Simulation<const D: usize> {
     scratch: ReorderScratch,
     /// The worker threads (out of the struct while a call runs in them).
     pool: Option<rayon::ThreadPool>,
+    /// The live probes' point sets, sampled at step ends (not in checkpoints).
+    recorders: Vec<Recorder<D>>,
     last: StepStats,
     stats: RunStats,
 }
@@ -240,6 +242,7 @@ impl<const D: usize> Simulation<D> {
             order: Vec::with_capacity(n),
             scratch: ReorderScratch::default(),
             pool: Some(pool),
+            recorders: Vec::new(),
             last,
             stats,
         })
@@ -543,6 +546,7 @@ impl<const D: usize> Simulation<D> {
             for k in 0..n {
                 let dt = s.next_dt();
                 s.step_by(dt)?;
+                s.record_due();
                 if k + 1 < n && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
@@ -603,6 +607,7 @@ impl<const D: usize> Simulation<D> {
                 if t_end - s.stats.time <= 1e-12 * t_end.abs().max(1.0) {
                     s.stats.time = t_end;
                 }
+                s.record_due();
                 taken += 1;
                 if s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
@@ -688,6 +693,49 @@ impl<const D: usize> Simulation<D> {
         let near = self.particles_near(points, support)?;
         let eos = &self.model.eos;
         Ok(near.iter().map(|near| point_sums(&self.model.kernel, self.config.h, near, &self.particles, |rho| eos.pressure(rho))).collect())
+    }
+
+    /// Sample `points` during the run at `rate` [Hz] (infinity: every step),
+    /// the last sample having been at `last` [s] (`Recorder`); its index.
+    pub fn add_recorder(&mut self, points: Vec<SVector<f64, D>>, rate: f64, last: f64) -> Result<usize, SimError> {
+        if rate.is_nan() || rate <= 0.0 {
+            return Err(SimError::invalid("rate", &format!("must be a positive rate in Hz (or infinity: every step), got {rate}")));
+        }
+        if !last.is_finite() {
+            return Err(SimError::invalid("last", &format!("must be a finite time, got {last}")));
+        }
+        check_finite_vectors("points", &points)?;
+        let mut recorder = Recorder::new(points, rate, last);
+        if recorder.is_due(self.stats.time) {
+            let sums = self.point_sums(&recorder.points)?;
+            recorder.record(self.stats.time, sums);
+        }
+        self.recorders.push(recorder);
+        Ok(self.recorders.len() - 1)
+    }
+
+    /// The samples recorder `index` took since the last call: (times, sums
+    /// of every point sample after sample).
+    pub fn take_records(&mut self, index: usize) -> Result<(Vec<f64>, Vec<PointSums<D>>), SimError> {
+        let n = self.recorders.len();
+        let r = self.recorders.get_mut(index).ok_or_else(|| SimError::invalid("index", &format!("no recorder {index} (there are {n})")))?;
+        Ok((std::mem::take(&mut r.times), std::mem::take(&mut r.sums)))
+    }
+
+    /// Let every recorder due at the current time take its sample.
+    fn record_due(&mut self) {
+        let t = self.stats.time;
+        if !self.recorders.iter().any(|r| r.is_due(t)) {
+            return;
+        }
+        let mut recorders = std::mem::take(&mut self.recorders);
+        for r in recorders.iter_mut().filter(|r| r.is_due(t)) {
+            // The points were checked finite when the recorder was added.
+            if let Ok(sums) = self.point_sums(&r.points) {
+                r.record(t, sums);
+            }
+        }
+        self.recorders = recorders;
     }
 
     /// One neighbour build alone: sort by cell, reorder, and build the pair
@@ -1026,6 +1074,32 @@ mod tests {
         assert_eq!(paused.stats().n_steps, straight.stats().n_steps);
         assert_eq!(paused.particles().pos, straight.particles().pos);
         assert_eq!(paused.particles().rho, straight.particles().rho);
+    }
+
+    /// A recorder samples the state the pauses would, and changes nothing.
+    #[test]
+    fn recorders_sample_at_step_ends_without_changing_the_run() {
+        let mut plain = stirred_layer();
+        plain.advance_to(0.01, None).unwrap();
+        plain.advance_to(0.02, None).unwrap();
+        let mut recorded = stirred_layer();
+        let points = vec![Vector2::new(0.3, 0.2), Vector2::new(0.1, 0.05)];
+        let every = recorded.add_recorder(points.clone(), f64::INFINITY, 0.0).unwrap();
+        let fast = recorded.add_recorder(points.clone(), 2000.0, 0.0).unwrap();
+        recorded.advance_to(0.01, None).unwrap();
+        recorded.advance_to(0.02, None).unwrap();
+        assert_eq!(recorded.particles().pos, plain.particles().pos);
+        let (times, sums) = recorded.take_records(every).unwrap();
+        assert_eq!(times.len() as u64, recorded.stats().n_steps);
+        assert_eq!(sums.len(), 2 * times.len());
+        let (fast_times, _) = recorded.take_records(fast).unwrap();
+        assert!(fast_times.len() > 20 && fast_times.len() < times.len());
+        assert!(recorded.take_records(every).unwrap().0.is_empty(), "taken once");
+        // The last sample is the state at the end.
+        let last = &sums[sums.len() - 2..];
+        assert_eq!(last, &recorded.point_sums(&points).unwrap()[..]);
+        assert!(recorded.add_recorder(points, 0.0, 0.0).is_err());
+        assert!(recorded.take_records(7).is_err());
     }
 
     /// The point query of a running simulation finds what brute force

@@ -13,8 +13,9 @@ Each is a run probe (``sphflow.run(scene, out, t_end, probes=[...])``) that
 writes ``NAME.csv`` and ``NAME.png`` and returns its summary entry; the same
 probe reads a finished run with :func:`probe_run`. With a ``rate`` [Hz] (or
 the run's ``probe_rate``) a probe samples live, at the end of the first step
-at or after each multiple of 1/rate (``rate=math.inf``: every step), without
-changing the run's steps (docs/probes.md). Either way a sample touches only
+at or after each multiple of 1/rate (``rate=math.inf``: every step), inside
+the core's step loop (``Simulation.add_recorder``), without changing the
+run's steps (docs/probes.md). Either way a sample touches only
 the particles within the kernel support of the probe's points: the core's
 cell grid finds them and the core sums over them (``Simulation.point_sums``,
 rust/probe_sums.rs); a frame's particles are searched with a kd-tree and
@@ -185,12 +186,14 @@ class _Probe:
         self.values: list[NDArray[np.float64]] = []
         self._lines: list[str] = []
         self._chart_drawn: Optional[float] = None
+        self._recorder: Optional[tuple[Any, int]] = None
 
     #: The points whose neighbourhood a sample reads (Q, D), set by each probe.
     _query: NDArray[np.float64]
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
-        """The probe's values from the sums at its query points."""
+        """The probe's values (K,) from the sums at its Q query points (Q,);
+        or (S, K) from S samples of them (S, Q)."""
         raise NotImplementedError
 
     def spec(self) -> dict[str, Any]:
@@ -209,6 +212,29 @@ class _Probe:
         if sim.dim != self.dim:
             raise ValueError(f"the probe is {self.dim}D but the simulation is {sim.dim}D")
         self._append(t, self.evaluate(PointSums.of_simulation(sim, self._query)))
+
+    def attach(self, sim) -> None:
+        """Sample live at the probe's rate inside the core's step loop
+        (``Simulation.add_recorder``): at the end of the first step at or
+        after each multiple of 1/rate after the last sample (or now), with no
+        return to Python; :meth:`collect` (called by flush and finish) takes
+        the samples in."""
+        if self.rate is None:
+            raise ValueError(f"probe {self.name!r}: rate: a live probe needs a rate")
+        if sim.dim != self.dim:
+            raise ValueError(f"the probe is {self.dim}D but the simulation is {sim.dim}D")
+        self._recorder = (sim, sim.add_recorder(self._query, self.rate, self.t[-1] if self.t else sim.time))
+
+    def collect(self) -> None:
+        """Take in the samples the core recorded since the last call."""
+        if self._recorder is None:
+            return
+        sim, index = self._recorder
+        rec = sim.take_records(index)
+        if len(rec["time"]):
+            values = self.evaluate(PointSums(rec["c_fluid"], rec["c_wall"], rec["pressure"], rec["velocity"]))
+            for t, v in zip(rec["time"], values):
+                self._append(float(t), v)
 
     def record(self, t: float, state: ParticleState) -> None:
         """Record the values at time ``t`` of ``state``."""
@@ -231,6 +257,7 @@ class _Probe:
     def flush(self, out_dir: os.PathLike | str, chart: bool = False) -> None:
         """Write NAME.csv with every sample so far (atomically), and the
         chart if ``chart`` or CHART_INTERVAL_S has passed since the last."""
+        self.collect()
         out = Path(out_dir)
         with atomic_path(out / f"{self.name}.csv") as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
             f.write(",".join(self.header()) + "\n")
@@ -339,7 +366,7 @@ class PressureProbe(_Probe):
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
         p = np.where(sums.wet, sums.pressure, 0.0)
-        return p.reshape(len(self.points), len(self._face)).mean(axis=1)
+        return p.reshape(p.shape[:-1] + (len(self.points), len(self._face))).mean(axis=-1)
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()
@@ -387,7 +414,8 @@ class VelocityProbe(_Probe):
         self._query = self.points
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
-        return np.where(sums.wet[:, None], sums.velocity, 0.0).ravel()
+        u = np.where(sums.wet[..., None], sums.velocity, 0.0)
+        return u.reshape(u.shape[:-2] + (-1,))
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()
@@ -419,8 +447,9 @@ class WaterLevelGauge(_Probe):
         self._query = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
-        colour = sums.c_fluid.reshape(len(self.positions), len(self.heights))
-        return np.array([_last_crossing(self.heights, c, 0.5) for c in colour])
+        colour = sums.c_fluid.reshape(sums.c_fluid.shape[:-1] + (len(self.positions), len(self.heights)))
+        levels = [_last_crossing(self.heights, c, 0.5) for c in colour.reshape(-1, len(self.heights))]
+        return np.array(levels).reshape(colour.shape[:-1])
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()

@@ -337,7 +337,14 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
                 probe.sample(0.0, sim)
         _flush(probes, out)
         write_json(out / "summary.json", summary("running"))
-        live = _LiveSchedule(probes, sim)
+        from .probes import _Probe
+
+        # The probes of sphflow.probes record in the core's step loop; other
+        # live probes (a rate, no recorder) are sampled at pauses.
+        recorded = [p for p in probes if isinstance(p, _Probe) and p.rate is not None]
+        for probe in recorded:
+            probe.attach(sim)
+        live = _LiveSchedule([p for p in probes if not any(p is q for q in recorded)], sim)
         if not first:
             _catch_up(probes, times, sim)
         next_checkpoint = (math.floor(sim.time / every) + 1) * every if every else math.inf

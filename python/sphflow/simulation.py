@@ -125,6 +125,18 @@ class Simulation:
         interpolant of the fluid's), ``velocity`` (M, D) [m/s] (Shepard's)."""
         return self._sim.point_sums(as_real_array("points", points, 2))
 
+    def add_recorder(self, points: ArrayLike, rate: float, last: Optional[float] = None) -> int:
+        """Sample ``points`` (Q, D) [m] as point_sums does, at the end of the
+        first step at or after each multiple of 1/``rate`` [Hz] (math.inf:
+        every step) after ``last`` [s] (default: now), inside the step loop:
+        the run's steps do not change. Returns the index for take_records."""
+        return self._sim.add_recorder(as_real_array("points", points, 2), rate, last)
+
+    def take_records(self, index: int) -> dict[str, NDArray[np.float64]]:
+        """The samples recorder ``index`` took since the last call: ``time``
+        (S,) [s]; ``c_fluid``, ``c_wall``, ``pressure`` (S, Q); ``velocity`` (S, Q, D)."""
+        return self._sim.take_records(index)
+
     # Checkpoints (docs/checkpoints.md).
     def save(self, path: os.PathLike | str) -> Path:
         """Write the whole state to ``path`` (an .npz checkpoint, written
