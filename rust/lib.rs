@@ -18,6 +18,7 @@ pub mod neighbors;
 pub mod outside;
 pub mod pair_list;
 pub mod particles;
+pub mod probe_sums;
 pub mod profile;
 pub mod schedule;
 pub mod setting;

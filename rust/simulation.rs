@@ -17,6 +17,7 @@ use crate::neighbors::CellGrid;
 use crate::outside::{self, Exits, OutsidePolicy};
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
+use crate::probe_sums::{point_sums, PointSums, Recorder};
 use crate::profile::{Lap, PhaseSeconds};
 use crate::stripes::StripePlan;
 use crate::summation::density_summation;
@@ -113,6 +114,8 @@ pub struct Simulation<const D: usize> {
     scratch: ReorderScratch,
     /// The worker threads (out of the struct while a call runs in them).
     pool: Option<rayon::ThreadPool>,
+    /// The live probes' point sets, sampled at step ends (not in checkpoints).
+    recorders: Vec<Recorder<D>>,
     last: StepStats,
     stats: RunStats,
 }
@@ -315,6 +318,7 @@ impl<const D: usize> Simulation<D> {
             order: Vec::with_capacity(n),
             scratch: ReorderScratch::default(),
             pool: Some(pool),
+            recorders: Vec::new(),
             last,
             stats,
         })
@@ -717,6 +721,7 @@ impl<const D: usize> Simulation<D> {
             for k in 0..n {
                 let dt = s.next_dt();
                 s.step_by(dt)?;
+                s.record_due();
                 if k + 1 < n && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
@@ -737,8 +742,26 @@ impl<const D: usize> Simulation<D> {
     /// (then `SimError::Interrupted`, at a step boundary). The steps are
     /// those of an uninterrupted call: the caller may call again to go on.
     pub fn advance_to_or_stop(&mut self, t_end: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
+        self.advance_toward(t_end, t_end, max_steps, stop)
+    }
+
+    /// `advance_to_or_stop(t_end, ..)`, pausing after the first step that
+    /// ends at or after `pause_at` [s]: the steps are those of the call
+    /// without a pause (each dt depends on the state and t_end only), so a
+    /// caller that samples the state at its pauses and calls again leaves
+    /// the trajectory bit for bit unchanged.
+    pub fn advance_toward(
+        &mut self,
+        t_end: f64,
+        pause_at: f64,
+        max_steps: Option<u64>,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<(), SimError> {
         if !t_end.is_finite() {
             return Err(SimError::invalid("t_end", &format!("must be finite, got {t_end}")));
+        }
+        if pause_at.is_nan() {
+            return Err(SimError::invalid("pause_at", "must be a time, got NaN"));
         }
         if t_end < self.stats.time {
             return Err(SimError::invalid("t_end", &format!("{t_end} s is earlier than the simulated time {} s", self.stats.time)));
@@ -746,7 +769,7 @@ impl<const D: usize> Simulation<D> {
         let start = Instant::now();
         let result = self.in_pool(|s| {
             let mut taken = 0u64;
-            while s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) {
+            while s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) {
                 let mut dt = s.next_dt();
                 let remaining = t_end - s.stats.time;
                 // Avoid a sliver of a last step: split the remainder in two instead.
@@ -759,8 +782,9 @@ impl<const D: usize> Simulation<D> {
                 if t_end - s.stats.time <= 1e-12 * t_end.abs().max(1.0) {
                     s.stats.time = t_end;
                 }
+                s.record_due();
                 taken += 1;
-                if s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) && stop() {
+                if s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
             }
@@ -794,6 +818,99 @@ impl<const D: usize> Simulation<D> {
     /// Pressure of each particle in the current order [Pa].
     pub fn pressures(&self) -> Vec<f64> {
         self.particles.rho.iter().map(|&r| self.model.eos.pressure(r)).collect()
+    }
+
+    /// Pressure [Pa] of density `rho` [kg/m^3] by the run's equation of state.
+    pub fn pressure_of(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
+    }
+
+    /// The particles within `radius` [m] (at most the kernel support) of
+    /// each of `points`, strictly: for each point, (row of the particle in
+    /// the current order, x_b - point at the nearest periodic image). Looks
+    /// only in the cells around each point (points outside the domain
+    /// included), so it costs the neighbours found, not N; should the
+    /// particles have moved too far since the last sort for the cells to be
+    /// exact (possible only just after shifting), it scans every particle.
+    #[allow(clippy::type_complexity)]
+    pub fn particles_near(&self, points: &[SVector<f64, D>], radius: f64) -> Result<Vec<Vec<(usize, SVector<f64, D>)>>, SimError> {
+        let support = self.model.kernel.support;
+        if !(radius.is_finite() && radius > 0.0 && radius <= support) {
+            return Err(SimError::invalid("radius", &format!("must be positive and at most the kernel support {support} m, got {radius}")));
+        }
+        check_finite_vectors("points", points)?;
+        let pos = &self.particles.pos;
+        let exact = radius + self.moved <= self.grid.min_cell_width();
+        Ok(points
+            .iter()
+            .map(|x| {
+                let mut found = Vec::new();
+                if exact {
+                    self.grid.for_each_near_point(x, pos, radius, |b, r| found.push((b, *r)));
+                } else {
+                    let x = self.grid.wrapped(x);
+                    for (b, xb) in pos.iter().enumerate() {
+                        let r = self.grid.separation(xb, &x);
+                        if r.norm_squared() < radius * radius {
+                            found.push((b, r));
+                        }
+                    }
+                }
+                found
+            })
+            .collect())
+    }
+
+    /// The probes' kernel sums (`probe_sums`) at each of `points`, over the
+    /// particles within the kernel support (`particles_near`).
+    pub fn point_sums(&self, points: &[SVector<f64, D>]) -> Result<Vec<PointSums<D>>, SimError> {
+        let support = self.model.kernel.support;
+        let near = self.particles_near(points, support)?;
+        let eos = &self.model.eos;
+        Ok(near.iter().map(|near| point_sums(&self.model.kernel, self.config.h, near, &self.particles, |rho| eos.pressure(rho))).collect())
+    }
+
+    /// Sample `points` during the run at `rate` [Hz] (infinity: every step),
+    /// the last sample having been at `last` [s] (`Recorder`); its index.
+    pub fn add_recorder(&mut self, points: Vec<SVector<f64, D>>, rate: f64, last: f64) -> Result<usize, SimError> {
+        if rate.is_nan() || rate <= 0.0 {
+            return Err(SimError::invalid("rate", &format!("must be a positive rate in Hz (or infinity: every step), got {rate}")));
+        }
+        if !last.is_finite() {
+            return Err(SimError::invalid("last", &format!("must be a finite time, got {last}")));
+        }
+        check_finite_vectors("points", &points)?;
+        let mut recorder = Recorder::new(points, rate, last);
+        if recorder.is_due(self.stats.time) {
+            let sums = self.point_sums(&recorder.points)?;
+            recorder.record(self.stats.time, sums);
+        }
+        self.recorders.push(recorder);
+        Ok(self.recorders.len() - 1)
+    }
+
+    /// The samples recorder `index` took since the last call: (times, sums
+    /// of every point sample after sample).
+    pub fn take_records(&mut self, index: usize) -> Result<(Vec<f64>, Vec<PointSums<D>>), SimError> {
+        let n = self.recorders.len();
+        let r = self.recorders.get_mut(index).ok_or_else(|| SimError::invalid("index", &format!("no recorder {index} (there are {n})")))?;
+        Ok((std::mem::take(&mut r.times), std::mem::take(&mut r.sums)))
+    }
+
+    /// Let every recorder due at the current time take its sample.
+    fn record_due(&mut self) {
+        let t = self.stats.time;
+        if !self.recorders.iter().any(|r| r.is_due(t)) {
+            return;
+        }
+        let mut recorders = std::mem::take(&mut self.recorders);
+        for r in recorders.iter_mut().filter(|r| r.is_due(t)) {
+            // The points were checked finite when the recorder was added.
+            if let Ok(sums) = self.point_sums(&r.points) {
+                r.record(t, sums);
+            }
+        }
+        self.recorders = recorders;
     }
 
     /// One neighbour build alone: sort by cell, reorder, and build the pair
@@ -1128,6 +1245,92 @@ mod tests {
         state.sorted_pos.swap(0, last);
         let err = Simulation::restore(sim.config().clone(), state).err().unwrap();
         assert!(err.to_string().contains("cell order"), "{err}");
+    }
+
+    /// Pausing at sample times and going on takes the steps of one call.
+    #[test]
+    fn pauses_leave_the_steps_unchanged() {
+        let mut straight = stirred_layer();
+        straight.advance_to(0.02, None).unwrap();
+        let mut paused = stirred_layer();
+        let mut pauses = 0;
+        let mut next = 0.0;
+        while paused.stats().time < 0.02 {
+            next += 3.3e-4;
+            paused.advance_toward(0.02, next, None, &|| false).unwrap();
+            assert!(paused.stats().time >= next.min(0.02));
+            pauses += 1;
+        }
+        assert!(pauses > 10 && paused.stats().n_steps > pauses as u64 / 2);
+        assert_eq!(paused.stats().n_steps, straight.stats().n_steps);
+        assert_eq!(paused.particles().pos, straight.particles().pos);
+        assert_eq!(paused.particles().rho, straight.particles().rho);
+    }
+
+    /// A recorder samples the state the pauses would, and changes nothing.
+    #[test]
+    fn recorders_sample_at_step_ends_without_changing_the_run() {
+        let mut plain = stirred_layer();
+        plain.advance_to(0.01, None).unwrap();
+        plain.advance_to(0.02, None).unwrap();
+        let mut recorded = stirred_layer();
+        let points = vec![Vector2::new(0.3, 0.2), Vector2::new(0.1, 0.05)];
+        let every = recorded.add_recorder(points.clone(), f64::INFINITY, 0.0).unwrap();
+        let fast = recorded.add_recorder(points.clone(), 2000.0, 0.0).unwrap();
+        recorded.advance_to(0.01, None).unwrap();
+        recorded.advance_to(0.02, None).unwrap();
+        assert_eq!(recorded.particles().pos, plain.particles().pos);
+        let (times, sums) = recorded.take_records(every).unwrap();
+        assert_eq!(times.len() as u64, recorded.stats().n_steps);
+        assert_eq!(sums.len(), 2 * times.len());
+        let (fast_times, _) = recorded.take_records(fast).unwrap();
+        assert!(fast_times.len() > 20 && fast_times.len() < times.len());
+        assert!(recorded.take_records(every).unwrap().0.is_empty(), "taken once");
+        // The last sample is the state at the end.
+        let last = &sums[sums.len() - 2..];
+        assert_eq!(last, &recorded.point_sums(&points).unwrap()[..]);
+        assert!(recorded.add_recorder(points, 0.0, 0.0).is_err());
+        assert!(recorded.take_records(7).is_err());
+    }
+
+    /// The point query of a running simulation finds what brute force
+    /// finds, also between rebuilds and for points outside the domain.
+    #[test]
+    fn particles_near_points_match_brute_force_during_a_run() {
+        let mut sim = stirred_layer();
+        let support = sim.model.kernel.support;
+        let (lo, hi) = (sim.config.domain_lo, sim.config.domain_hi);
+        let points: Vec<Vector2<f64>> = (0..41)
+            .flat_map(|i| {
+                (0..11).map(move |j| {
+                    Vector2::new(
+                        lo[0] - 0.1 + (hi[0] - lo[0] + 0.2) * i as f64 / 40.0,
+                        lo[1] - 0.1 + (hi[1] - lo[1] + 0.2) * j as f64 / 10.0,
+                    )
+                })
+            })
+            .collect();
+        let mut checked_moved = false;
+        for _ in 0..30 {
+            sim.step(1).unwrap();
+            checked_moved |= sim.moved > 0.0;
+            for radius in [support, 0.5 * support] {
+                let found = sim.particles_near(&points, radius).unwrap();
+                for (x, near) in points.iter().zip(&found) {
+                    let mut rows: Vec<usize> = near.iter().map(|&(b, _)| b).collect();
+                    rows.sort_unstable();
+                    let expected: Vec<usize> =
+                        (0..sim.len()).filter(|&b| sim.grid.separation(&sim.particles().pos[b], x).norm() < radius).collect();
+                    assert_eq!(rows, expected);
+                    for &(b, r) in near {
+                        assert!((r - sim.grid.separation(&sim.particles().pos[b], x)).norm() < 1e-12);
+                    }
+                }
+            }
+        }
+        assert!(checked_moved, "queried between rebuilds");
+        assert!(sim.particles_near(&points, 1.01 * support).is_err());
+        assert!(sim.particles_near(&[Vector2::new(f64::NAN, 0.0)], support).is_err());
     }
 
     #[test]
