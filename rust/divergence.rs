@@ -59,7 +59,10 @@ fn problem_at<const D: usize>(p: &Particles<D>, bounds: &Bounds<D>, i: usize) ->
     let (min, max) = bounds.density_window;
     let (x, v, rho) = (p.pos[i], p.vel[i], p.rho[i]);
     let ratio = rho / bounds.rho0;
-    if !(x.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && rho.is_finite()) {
+    // The speed too, as the cheap test in `Tally::add` sees it: finite
+    // components whose squares overflow give an infinite speed, and from
+    // it a zero time step that would never advance the time.
+    if !(x.iter().all(|c| c.is_finite()) && v.norm_squared().is_finite() && rho.is_finite()) {
         return Some(Problem { rank: 3, severity: 0.0, row: i, id: p.id[i] });
     }
     let outside = (0..D).filter(|&d| !bounds.periodic[d]).map(|d| (bounds.lo[d] - x[d]).max(x[d] - bounds.hi[d])).fold(0.0f64, f64::max);
@@ -263,6 +266,9 @@ mod tests {
         let mut q = particles();
         q.pos[0][0] = f64::INFINITY;
         assert_eq!(verdict(&q, [true, false]).unwrap_err(), ("NotFinite".into(), 5), "infinite on a periodic axis");
+        let mut f = particles();
+        f.vel[1] = Vector2::new(1e300, 0.0);
+        assert_eq!(verdict(&f, [false, false]).unwrap_err(), ("NotFinite".into(), 4), "finite components, an infinite speed");
         let mut w = particles();
         w.rho[5] = f64::NAN;
         assert_eq!(verdict(&w, [false, false]).unwrap_err(), ("NotFinite".into(), 0), "a wall's density too");

@@ -451,6 +451,32 @@ impl<const D: usize> Simulation<D> {
         integrate::TimeStepRule { h: self.config.h, cfl: self.config.cfl, force_factor: self.config.force_factor, viscosity }
     }
 
+    /// A step of `dt` [s] must advance the time as far as `target` [s]: one
+    /// below the floating-point resolution of the time there (a zero step
+    /// among them) would leave the time unchanged, and a loop to `target`
+    /// would never end.
+    fn check_dt(&self, dt: f64, target: f64) -> Result<(), SimError> {
+        if dt > 0.0 && target + dt > target {
+            return Ok(());
+        }
+        let why =
+            format!("{dt:.3e} s is below the floating-point resolution of the time at {target:.3e} s, so the run could never get there");
+        Err(match self.config.fixed_dt {
+            Some(_) => SimError::invalid("fixed_dt", &why),
+            None => {
+                let c_max = self.model.eos.sound_speed(self.last.rho_max.max(self.config.rho0));
+                let l = &self.last;
+                SimError::invalid(
+                    "time step",
+                    &format!(
+                        "the adaptive step {why} (h = {:.3e} m, sound speed {c_max:.3e} m/s, fluid speed {:.3e} m/s, acceleration {:.3e} m/s^2; check h, c0, gamma and the velocities)",
+                        self.config.h, l.v_max, l.a_max
+                    ),
+                )
+            }
+        })
+    }
+
     /// Take one step of length dt [s].
     fn step_by(&mut self, dt: f64) -> Result<(), SimError> {
         let rho0 = self.config.rho0;
@@ -541,6 +567,7 @@ impl<const D: usize> Simulation<D> {
         let result = self.in_pool(|s| {
             for k in 0..n {
                 let dt = s.next_dt();
+                s.check_dt(dt, s.stats.time)?;
                 s.step_by(dt)?;
                 if k + 1 < n && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
@@ -573,6 +600,7 @@ impl<const D: usize> Simulation<D> {
             let mut taken = 0u64;
             while s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) {
                 let mut dt = s.next_dt();
+                s.check_dt(dt, t_end)?;
                 let remaining = t_end - s.stats.time;
                 // Avoid a sliver of a last step: split the remainder in two instead.
                 if remaining <= dt {
@@ -674,9 +702,11 @@ fn stripe_axis<const D: usize>(config: &Config<D>) -> usize {
 }
 
 fn check_finite_vectors<const D: usize>(name: &str, values: &[SVector<f64, D>]) -> Result<(), SimError> {
-    match values.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
+    // The magnitude too: finite components whose squares overflow make an
+    // infinite speed (and a zero time step) or distance.
+    match values.iter().position(|x| !(x.iter().all(|c| c.is_finite()) && x.norm_squared().is_finite())) {
         None => Ok(()),
-        Some(i) => Err(SimError::invalid(name, &format!("row {i} is not finite: {:?}", values[i].as_slice()))),
+        Some(i) => Err(SimError::invalid(name, &format!("row {i} is not finite or its magnitude overflows: {:?}", values[i].as_slice()))),
     }
 }
 
@@ -937,6 +967,28 @@ mod tests {
         state.sorted_pos.swap(0, last);
         let err = Simulation::restore(sim.config().clone(), state).err().unwrap();
         assert!(err.to_string().contains("cell order"), "{err}");
+    }
+
+    /// A step that cannot advance the time is refused at once: the loop to
+    /// the end time would never finish (a speed whose square overflows
+    /// gave a zero adaptive step; a fixed step below the resolution of the
+    /// time never gets there).
+    #[test]
+    fn a_step_that_cannot_advance_the_time_is_refused() {
+        let mut sim = stirred_layer_with(|c| c.fixed_dt = Some(1e-300));
+        let err = sim.advance_to(0.01, None).err().unwrap().to_string();
+        assert!(err.starts_with("fixed_dt: 1.000e-300 s is below the floating-point resolution of the time at 1.000e-2 s"), "{err}");
+        assert_eq!(sim.stats().n_steps, 0, "refused before the first step");
+        sim.step(2).unwrap();
+        assert_eq!(sim.stats().time, 2e-300, "a step from t = 0 advances it");
+        let mut pos = block(4, 0.1);
+        let mut vel = vec![Vector2::zeros(); pos.len()];
+        vel[5] = Vector2::new(1e300, 0.0);
+        pos.iter_mut().for_each(|x| x[1] += 0.5);
+        let n = pos.len();
+        let config = Config::new(0.1, 0.13, 20.0, Vector2::zeros(), Vector2::new(1.0, 1.0));
+        let err = Simulation::new(config, pos, vel, vec![10.0; n], vec![1000.0; n], vec![Kind::Fluid; n]).err().unwrap().to_string();
+        assert!(err.starts_with("velocities: row 5 is not finite or its magnitude overflows"), "{err}");
     }
 
     #[test]
