@@ -138,9 +138,51 @@ impl<const D: usize> Config<D> {
         if !(min < 1.0 && max > 1.0) {
             return Err(SimError::invalid("density_window", &format!("need 0 < min < 1 < max, got ({min}, {max})")));
         }
+        if self.h < self.spacing {
+            return Err(SimError::invalid(
+                "h",
+                &format!(
+                    "{} m is less than the particle spacing {} m (h/dx = {:.3}); the kernel then reaches too few neighbours: use h/dx >= 1 (1.2 to 2 is usual)",
+                    self.h,
+                    self.spacing,
+                    self.h / self.spacing
+                ),
+            ));
+        }
+        let courant = self.delta * self.cfl;
+        if self.diffusion != DensityDiffusion::None && courant > MAX_DELTA_CFL {
+            return Err(SimError::invalid(
+                "delta",
+                &format!(
+                    "{} with cfl = {} makes delta x cfl = {courant:.3}, above {MAX_DELTA_CFL}: the explicit density diffusion is unstable there; use delta <= {:.3} (0.1 is usual)",
+                    self.delta,
+                    self.cfl,
+                    MAX_DELTA_CFL / self.cfl
+                ),
+            ));
+        }
+        if let Some(threads) = self.threads {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if threads > cores {
+                return Err(SimError::invalid(
+                    "threads",
+                    &format!(
+                        "{threads} is more than the {cores} cores of this machine; give at most {cores}, or leave it unset for all of them"
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
+
+/// The largest delta x cfl of a stable density diffusion. The term's
+/// diffusivity is of order delta h c0 and the acoustic step cfl h / c0, so
+/// its explicit update is stable below a fixed delta x cfl. Measured: a
+/// still tank and a dam break diverge within 200 steps from delta x cfl =
+/// 0.18 (Wendland C2 at h/dx = 1.2, 1.5 and 2, 2D and 3D; the cubic spline
+/// from 0.2) and run at 0.15 (docs/tests.md).
+pub const MAX_DELTA_CFL: f64 = 0.15;
 
 #[cfg(test)]
 mod tests {
@@ -216,6 +258,30 @@ mod tests {
             let err = c.validate().unwrap_err().to_string();
             assert!(err.starts_with(&format!("{}: must be", spec.name)), "{}: {err}", spec.name);
         }
+    }
+
+    /// The settings that make no sense together are refused, naming one of them.
+    #[test]
+    fn settings_are_checked_together() {
+        let refused = |adjust: &dyn Fn(&mut Config<2>), start: &str| {
+            let mut c = config();
+            adjust(&mut c);
+            let err = c.validate().unwrap_err().to_string();
+            assert!(err.starts_with(start), "{err}");
+        };
+        refused(&|c| c.h = 0.5 * c.spacing, "h: 0.005 m is less than the particle spacing 0.01 m (h/dx = 0.500)");
+        refused(&|c| c.delta = 100.0, "delta: 100 with cfl = 0.3 makes delta x cfl = 30.000, above 0.15");
+        refused(&|c| c.threads = Some(1 << 20), "threads: 1048576 is more than the");
+        let mut c = config();
+        c.delta = 100.0;
+        c.diffusion = DensityDiffusion::None;
+        c.validate().unwrap();
+        c.delta = 0.5;
+        c.cfl = 0.3;
+        c.diffusion = DensityDiffusion::Molteni;
+        c.validate().unwrap();
+        c.h = c.spacing;
+        c.validate().unwrap();
     }
 
     #[test]
