@@ -488,11 +488,11 @@ def load(path: os.PathLike | str, dim: int = 3, z: float = 0.0) -> ControlSurfac
     if os.path.splitext(path)[1].lower() in (".csv", ".txt", ".dat"):
         if dim != 2:
             raise ValueError(f"{name}: a polyline file describes a 2D control surface, but the run is {dim}D")
+        vertices = _polyline_vertices(path, name)
         try:
-            vertices = np.loadtxt(path, delimiter="," if path.lower().endswith(".csv") else None, ndmin=2)
+            return polyline(vertices, name=name)
         except ValueError as err:
-            raise ValueError(f"{name}: cannot read polyline vertices (x, y per line): {err}") from None
-        return polyline(vertices, name=name)
+            raise ValueError(f"{name}: {err}") from None
     import trimesh
 
     try:
@@ -504,6 +504,25 @@ def load(path: os.PathLike | str, dim: int = 3, z: float = 0.0) -> ControlSurfac
     if dim == 3:
         return MeshSurface(mesh, name=name)
     return section(mesh, z=z, name=name)
+
+
+def _polyline_vertices(path: str, name: str) -> np.ndarray:
+    """The (n, 2) vertices of a polyline file: "x, y" per line (commas in a
+    .csv, blanks otherwise), lines starting with # skipped, and a first
+    line of column names (such as "x,y") allowed."""
+    delimiter = "," if path.lower().endswith(".csv") else None
+    with open(path, encoding="utf-8", errors="replace") as f:
+        lines = [line for line in f if line.strip() and not line.lstrip().startswith("#")]
+    if lines:
+        try:
+            [float(v) for v in lines[0].replace(",", " ").split()]
+        except ValueError:
+            lines = lines[1:]  # column names
+    try:
+        vertices = np.loadtxt(lines, delimiter=delimiter, ndmin=2)
+    except ValueError as err:
+        raise ValueError(f"{name}: cannot read polyline vertices (x, y per line): {err}") from None
+    return vertices
 
 
 def section(mesh, z: float = 0.0, name: str = "section") -> PolylineSurface:
