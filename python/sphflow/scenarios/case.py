@@ -88,6 +88,9 @@ class Case:
     errors: a run's errors against the case's reference, from its summary
         ({name: error}, each a non-negative number, smaller is better; empty
         where the case has no reference). Studies (sphflow.sweep) chart them.
+    t_end_parameter: the builder parameter that sizes the scene for the
+        run's end time [s] (free fall's fall_time: the room to fall), if any;
+        see :meth:`options_for`.
     """
 
     name: str
@@ -98,6 +101,23 @@ class Case:
     probes: Callable[["Scene"], "list[Probe]"] = _no_probes
     validation: Optional[ValidationGroup] = None
     errors: Callable[[dict[str, Any]], dict[str, float]] = _no_errors
+    t_end_parameter: Optional[str] = None
+
+    def options_for(self, t_end: float, options: dict[str, Any]) -> dict[str, Any]:
+        """The builder's options for a run to ``t_end`` [s]: the
+        ``t_end_parameter`` follows t_end unless given; given, it must be at
+        least t_end (a ValueError says so: the run would leave its domain)."""
+        name = self.t_end_parameter
+        if name is None or not (isinstance(t_end, (int, float)) and 0 < t_end < float("inf")):
+            return options  # nothing to size, or a bad t_end the run refuses by name
+        given = options.get(name)
+        if given is None:
+            return {**options, name: float(t_end)}
+        flag = "--" + name.replace("_", "-")
+        if isinstance(given, (int, float)) and t_end > given:
+            raise ValueError(f"--t-end: {t_end:g} s is past {flag} {given:g} s, the time the domain leaves room for; "
+                             f"leave {flag} out (it follows --t-end) or give it at least {t_end:g}")
+        return options
 
     def parameters(self) -> list[Parameter]:
         """The builder's parameters, in signature order (see the module doc).

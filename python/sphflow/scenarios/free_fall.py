@@ -18,12 +18,16 @@ from .case import Case
 from .scene import Scene
 
 
+#: The fall time [s] of a free-fall scene built without one (and the case's default t_end).
+DEFAULT_FALL_TIME = 0.5
+
+
 def free_fall(
     *,
     dx: float = 0.05,
     width: float = 0.5,
     height: float = 0.5,
-    fall_time: float = 0.5,
+    fall_time: Optional[float] = None,
     dim: Literal[2, 3] = 2,
     h_over_dx: float = 1.5,
     c0: Optional[float] = None,
@@ -40,7 +44,7 @@ def free_fall(
         dx: particle spacing [m].
         width: block width along x (and y in 3D) [m].
         height: block height [m].
-        fall_time: time the domain leaves room to fall for [s]; a run past it leaves the domain.
+        fall_time: time the domain leaves room to fall for [s]; default 0.5 (sphflow run: its --t-end); a run past it leaves the domain.
         dim: dimension [-].
         h_over_dx: smoothing length over spacing [-].
         c0: speed of sound [m/s]; default 10 g fall_time (10 times the speed reached).
@@ -49,7 +53,7 @@ def free_fall(
         **solver_options: any other SolverConfig field (kernel, alpha, ...).
     """
     dx = check_positive("dx", dx)
-    fall_time = check_positive("fall_time", fall_time)
+    fall_time = check_positive("fall_time", DEFAULT_FALL_TIME if fall_time is None else fall_time)
     g = check_positive("g", g)
     if dim not in (2, 3):
         raise ValueError(f"dim: must be 2 or 3, got {dim}")
@@ -73,6 +77,7 @@ def free_fall(
 CASE = Case(
     name="free-fall",
     builder=free_fall,
-    t_end=0.5,
+    t_end=DEFAULT_FALL_TIME,
     summary="a block of water falls freely: every particle follows z0 - g t^2 / 2",
+    t_end_parameter="fall_time",
 )
