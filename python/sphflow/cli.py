@@ -334,7 +334,7 @@ def _flux(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     case = REGISTRY[args.scenario]
-    scene = case.builder(**case_options(args, case), **solver_options(args))
+    scene = case.builder(**case.options_for(args.t_end, case_options(args, case)), **solver_options(args))
     prepare_run_dir(args.out, overwrite=args.overwrite)
     probes: list[Any] = list(case.probes(scene))
     if args.cv is not None or args.box is not None:
@@ -344,6 +344,8 @@ def _run(args: argparse.Namespace) -> int:
         probes.append(ControlVolumeProbe(surface, scene.config, **_cv_options(args, scene.config.spacing)))
     print(f"sphflow: {scene.name}, {scene.dim}D, {scene.n_fluid} fluid + {scene.n_wall} wall particles, "
           f"dx = {scene.config.spacing:g} m, h = {scene.config.h:g} m, c0 = {scene.config.c0:.4g} m/s -> {args.out}", file=sys.stderr)
+    for text in scene.resolution_warnings():
+        print(f"sphflow: warning: {text}", file=sys.stderr)
     summary = run(scene, args.out, args.t_end, n_frames=args.frames, frame_dt=args.frame_dt, threads=args.threads,
                   progress=not args.no_progress, probes=probes, picture=not args.no_picture, checkpoint_every=args.checkpoint_every)
     _report(summary)
@@ -355,7 +357,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"sphflow: control volume: {summary['flux']['samples']} samples in flux.csv; mass balance mismatch "
               f"{r['relative_residual']:.1%} of the {r['entered']:.6g} that entered", file=sys.stderr)
     for text in summary["warnings"]:
-        print(f"sphflow: warning: {text}", file=sys.stderr)
+        if text not in summary["scene_warnings"]:  # those were printed before the run
+            print(f"sphflow: warning: {text}", file=sys.stderr)
     return 0
 
 
@@ -433,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sphflow: error: {err}", file=sys.stderr)
         return 2
     except DivergenceError as err:
-        print(f"sphflow: the run diverged and stopped; what was written so far is kept in {_run_dir(args)}.\n  {err}", file=sys.stderr)
+        print(f"sphflow: the run diverged and stopped ({err}); what was written so far is kept in {_run_dir(args)}", file=sys.stderr)
         return 3
     except OSError as err:
         where = f" {err.filename}" if err.filename else ""

@@ -148,7 +148,8 @@ def run(
         _sample_times(float(t_end), n_frames, samples_per_frame, frame_dt)  # checks frame_dt before anything is written
     plan = {"t_end": float(t_end), "n_samples": n_frames * samples_per_frame, "samples_per_frame": samples_per_frame,
             "checkpoint_every": checkpoint_every, "frame_dt": frame_dt}
-    info = {"scene": scene.name, "dim": scene.dim, "n_fluid": scene.n_fluid, "n_wall": scene.n_wall, "params": scene.params}
+    info = {"scene": scene.name, "dim": scene.dim, "n_fluid": scene.n_fluid, "n_wall": scene.n_wall, "params": scene.params,
+            "warnings": scene.resolution_warnings()}
     frames = FrameSeries(out)
     return _drive(info, sim, frames, plan, float(t_end), out, progress=progress, probes=probes, picture=picture, first=True)
 
@@ -169,9 +170,15 @@ def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads
         old = json.loads(summary_path.read_text(encoding="utf-8"))
         plan = old["plan"]
         info = {key: old[key] for key in ("scene", "dim", "n_fluid", "n_wall", "params")}
+        info["warnings"] = old.get("scene_warnings", [])
+        # What the probes wrote into the summary (the dam break's front, a
+        # control volume): kept, and said to cover the first part only.
+        info["probes"] = {key: value for key, value in old.items() if key not in _RUN_KEYS}
     except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"{summary_path}: cannot read the run's summary ({type(err).__name__}: {err})") from None
     sim = Simulation.load(path, threads=threads)
+    if info["probes"]:
+        info["warnings"] = info["warnings"] + [probes_not_resumed(info["probes"], sim.time)]
     target = float(old.get("t_end_requested", plan["t_end"])) if t_end is None else t_end
     if isinstance(target, bool) or not isinstance(target, numbers.Real) or not np.isfinite(target):
         raise ValueError(f"--t-end: must be a finite time, got {target!r}")
@@ -179,6 +186,12 @@ def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads
         raise ValueError(f"--t-end: {target:g} s is earlier than the checkpoint's time {sim.time:g} s")
     frames = FrameSeries(out, keep_until=sim.time)
     return _drive(info, sim, frames, plan, float(target), out, progress=progress, probes=(), picture=picture, first=False)
+
+
+def probes_not_resumed(entries: dict[str, Any], t: float) -> str:
+    """The warning of a resumed run whose probes sampled its first part only."""
+    return (f"probes are not resumed: {', '.join(sorted(entries))} in summary.json and the probes' files cover the run until its "
+            f"first stop only (t <= {t:g} s, the checkpoint); `sphflow flux` over the frames covers the whole run")
 
 
 def _check_interval(value: Any) -> None:
@@ -202,6 +215,7 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
     def summary(status: str, error: Optional[str] = None) -> dict[str, Any]:
         s = _summary(info, sim, t_end, status, error, time.perf_counter() - started, len(frames.entries))
         s["plan"] = plan
+        s.update(info.get("probes", {}))
         return s
 
     status, error = "completed", None
@@ -244,6 +258,9 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
             _best_effort(lambda: sim.save(out / CHECKPOINT_NAME))
         raise
     except OSError as err:
+        status, error = "failed", f"{type(err).__name__}: {err}"
+        raise
+    except Exception as err:  # e.g. a time step the core refuses mid-run: not "completed"
         status, error = "failed", f"{type(err).__name__}: {err}"
         raise
     finally:
@@ -323,18 +340,26 @@ def _progress_bar(t_end: float, name: str, enabled: bool, start: float = 0.0):
                 bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]")
 
 
+#: The summary's own entries (written by every run); anything else in it is a probe's.
+_RUN_KEYS = frozenset({"sphflow_version", "scene", "status", "error", "warnings", "scene_warnings", "dim", "n_particles", "n_fluid",
+                       "n_wall", "n_steps", "n_neighbor_builds", "t_end", "t_end_requested", "wall_s", "phase_s", "elapsed_s",
+                       "particle_steps_per_s", "dt_min", "dt_max", "max_density_deviation", "n_frames", "threads", "machine",
+                       "params", "config", "plan", "final_png_renderer"})
+
+
 def _summary(info: dict[str, Any], sim: Simulation, t_end: float, status: str, error: Optional[str], elapsed: float,
              n_frames: int) -> dict[str, Any]:
     stats = sim.stats()
     wall_s = stats["wall_s"]
     steps = stats["n_steps"]
-    warnings = density_warnings(stats["max_density_deviation"])
+    warnings = info.get("warnings", []) + density_warnings(stats["max_density_deviation"])
     return {
         "sphflow_version": __version__,
         "scene": info["scene"],
         "status": status,
         "error": error,
         "warnings": warnings,
+        "scene_warnings": info.get("warnings", []),
         "dim": info["dim"],
         "n_particles": sim.n_particles,
         "n_fluid": info["n_fluid"],

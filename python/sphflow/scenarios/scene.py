@@ -13,6 +13,10 @@ from ..simulation import Simulation
 from ..state import FLUID, WALL
 
 
+#: Fewer particle layers than this across the fluid get a warning (Scene.resolution_warnings).
+MIN_PARTICLES_ACROSS = 10
+
+
 @dataclass
 class Scene:
     """Particles (N of them, D = 2 or 3) and settings for one case.
@@ -42,6 +46,21 @@ class Scene:
     @property
     def n_wall(self) -> int:
         return int(np.count_nonzero(self.kinds == WALL))
+
+    def resolution_warnings(self) -> list[str]:
+        """Warnings about a fluid too coarse to resolve: fewer than
+        :data:`MIN_PARTICLES_ACROSS` particle layers along some axis (a
+        kernel reaches about 3 spacings, so thinner fluid is mostly free
+        surface and its results are not to be trusted)."""
+        fluid = self.positions[self.kinds == FLUID]
+        if len(fluid) == 0:
+            return []
+        layers = np.rint((fluid.max(axis=0) - fluid.min(axis=0)) / self.config.spacing).astype(int) + 1
+        axis = int(np.argmin(layers))
+        if layers[axis] >= MIN_PARTICLES_ACROSS:
+            return []
+        return [f"the fluid is only {layers[axis]} particles across along {'xyz'[axis]} (dx = {self.config.spacing:g} m): "
+                f"fewer than {MIN_PARTICLES_ACROSS}, too coarse to trust; use a smaller dx"]
 
     def simulation(self, threads: Optional[int] = None, **solver_options: Any) -> Simulation:
         """A fresh simulation of this scene (optionally with other settings)."""
