@@ -5,9 +5,10 @@ process (a segfault at the first render), not the caller. VTK's EGL window
 needs no X server.
 
 Usage: ``python -m sphflow._render_child FRAME.vtp OUT.png [--title T] [--field F] [--limits LO HI]
-[--surface SPACING H RHO0]``. With ``--surface`` (and the field speed) the
+[--surface SPACING H RHO0] [--surface-mesh SURFACE.vtp]``. With ``--surface`` (and the field speed) the
 fluid is drawn as its reconstructed free surface (:mod:`sphflow.fluid_surface`)
-coloured by the interpolated speed, instead of as particles.
+coloured by the interpolated speed, instead of as particles; with
+``--surface-mesh``, as that surface (written by ``sphflow surface``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ WALL_OPACITY = 0.08
 
 
 def render(frame: Path, png: Path, title: str, field: str = "speed", limits: tuple[float, float] | None = None,
-           surface: tuple[float, float, float] | None = None) -> None:
+           surface: tuple[float, float, float] | None = None, surface_mesh: Path | None = None) -> None:
     import numpy as np
     import pyvista as pv
 
@@ -48,7 +49,10 @@ def render(frame: Path, png: Path, title: str, field: str = "speed", limits: tup
         plotter.add_mesh(walls, color="#8a8a8a", point_size=max(1.0, size / 2), opacity=WALL_OPACITY, render_points_as_spheres=False)
     bar = {"title": FIELDS[field].replace("$^3$", "^3"), "color": "black", "vertical": True, "position_x": 0.88, "position_y": 0.2,
            "height": 0.6}
-    if surface is not None and field == "speed" and fluid.n_points:
+    if surface_mesh is not None:
+        plotter.add_mesh(pv.read(str(surface_mesh)), scalars="speed", cmap=CMAPS["speed"], clim=limits, smooth_shading=True,
+                         specular=0.3, scalar_bar_args=bar)
+    elif surface is not None and field == "speed" and fluid.n_points:
         from sphflow.fluid_surface import reconstruct
 
         spacing, h, rho0 = surface
@@ -74,9 +78,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--field", default="speed")
     parser.add_argument("--limits", type=float, nargs=2)
     parser.add_argument("--surface", type=float, nargs=3, metavar=("SPACING", "H", "RHO0"))
+    parser.add_argument("--surface-mesh", type=Path)
     args = parser.parse_args(argv)
     render(args.frame, args.png, args.title, args.field, tuple(args.limits) if args.limits else None,
-           tuple(args.surface) if args.surface else None)
+           tuple(args.surface) if args.surface else None, args.surface_mesh)
     return 0
 
 

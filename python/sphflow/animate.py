@@ -56,7 +56,8 @@ def _writer(path: Path, fmt: Format, fps: float):
 
 
 def render_video(run_dir: os.PathLike | str, out: Optional[os.PathLike | str] = None, *, field: str = "speed",
-                 fmt: Optional[Format] = None, fps: float = 10.0, progress: bool = True, width_in: float = 8.0, dpi: int = 100) -> Path:
+                 fmt: Optional[Format] = None, fps: float = 10.0, progress: bool = True, width_in: float = 8.0, dpi: int = 100,
+                 surface: bool = False) -> Path:
     """Render every frame of the run in ``run_dir`` into one animation and return its path.
 
     ``field``: speed, pressure, density or vorticity. ``fmt``: "gif" or "mp4"
@@ -64,7 +65,10 @@ def render_video(run_dir: os.PathLike | str, out: Optional[os.PathLike | str] = 
     raises ValueError saying how to install it). ``out``: the file (default
     RUN_DIR/<scene>_<field>.<fmt>, e.g. runs/dam-break/dam_break_speed.gif).
     ``fps``: frames per second of the animation. ``width_in`` and ``dpi``: the
-    size of 2D frames (inches, dots per inch).
+    size of 2D frames (inches, dots per inch). ``surface``: draw the fluid of a
+    3D run as its free surface coloured by speed, from the surfaces ``sphflow
+    surface`` wrote (reconstructed first, with a message, where they are
+    missing); a ValueError for a 2D run or another field.
     """
     check_field(field)
     if not (np.isfinite(fps) and fps > 0):
@@ -76,6 +80,7 @@ def render_video(run_dir: os.PathLike | str, out: Optional[os.PathLike | str] = 
         raise ValueError(f"fmt: expected gif or mp4, got {fmt!r}")
     frames = open_run(run_dir, None)
     config = frames.config
+    meshes = _surfaces(frames, field, progress) if surface else None
     scene = str(frames.summary.get("scene", "run"))
     path = Path(out) if out is not None else frames.run_dir / f"{scene}_{field}.{fmt}"
     limits, bounds = run_view(frames.paths, field, config)
@@ -89,7 +94,7 @@ def render_video(run_dir: os.PathLike | str, out: Optional[os.PathLike | str] = 
         if frames.dim == 2:
             _write_2d(frames, writer, field, limits, bounds, scene, width_in, dpi, bar)
         else:
-            _write_3d(frames, writer, field, limits, scene, config, bar)
+            _write_3d(frames, writer, field, limits, scene, config, bar, meshes)
     finally:
         writer.close()
         if bar is not None:
@@ -115,13 +120,37 @@ def _write_2d(frames, writer, field, limits, bounds, scene, width_in, dpi, bar) 
         figure.close()
 
 
-def _write_3d(frames, writer, field, limits, scene, config, bar) -> None:
+def _surfaces(frames, field: str, progress: bool) -> list[Path]:
+    """The surface file of every frame, for ``render --surface``; written
+    first (sphflow surface) where they are missing."""
+    import sys
+
+    from .fluid_surface import surface_files, write_surfaces
+
+    if frames.dim != 3:
+        raise ValueError(f"--surface: free surfaces are reconstructed for 3D runs; {frames.run_dir} is {frames.dim}D "
+                         "(render it without --surface)")
+    if field != "speed":
+        raise ValueError(f"--surface: the surface carries the speed only; drop --field {field} or --surface")
+    files = surface_files(frames.run_dir)
+    if files is None:
+        print(f"sphflow: {frames.run_dir} has no surface for every frame; reconstructing them first (as `sphflow surface` does)",
+              file=sys.stderr)
+        write_surfaces(frames.run_dir, progress=progress)
+        files = surface_files(frames.run_dir)
+        assert files is not None, "write_surfaces wrote one surface per frame"
+    return files
+
+
+def _write_3d(frames, writer, field, limits, scene, config, bar, meshes=None) -> None:
     import imageio.v2 as imageio
 
     with tempfile.TemporaryDirectory(prefix="sphflow-render-") as tmp:
         for k, (t, frame) in enumerate(zip(frames.times, frames.paths)):
             png = Path(tmp) / f"{k:05d}.png"
-            render_frame(frame, png, title=f"{scene}, t = {t:.3f} s", field=field, limits=limits, config=config)
+            # Particles, or the surfaces when asked for (config would reconstruct them again here).
+            render_frame(frame, png, title=f"{scene}, t = {t:.3f} s", field=field, limits=limits,
+                         config=None if meshes is None else config, surface_mesh=None if meshes is None else meshes[k])
             writer.append_data(_pad(np.asarray(imageio.imread(png))[..., :3]))
             if bar is not None:
                 bar.update(1)

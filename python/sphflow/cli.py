@@ -1,7 +1,7 @@
 """Command line: ``sphflow scenes``, ``sphflow run NAME [options] --out DIR``,
 ``sphflow flux RUN_DIR (--cv FILE | --box ...) --out FILE.csv``,
 ``sphflow sweep CASE --param NAME=V1,V2 ... --out DIR``,
-``sphflow render RUN_DIR [--field F] [--mp4|--gif] [--fps N]``, ``sphflow surface RUN_DIR`` and
+``sphflow render RUN_DIR [--field F] [--mp4|--gif] [--fps N] [--surface]``, ``sphflow surface RUN_DIR`` and
 ``sphflow validate [--quick] --out DIR``.
 
 ``sphflow resume RUN_DIR [--t-end T]`` continues a stopped run from its
@@ -169,6 +169,8 @@ def _add_render_parser(commands) -> None:
     p.add_argument("--fps", type=float, default=10.0, help="frames per second of the animation [1/s] (default 10)")
     p.add_argument("--out", type=Path, help="file to write (default RUN_DIR/SCENE_FIELD.mp4, or .gif without imageio-ffmpeg)")
     p.add_argument("--dpi", type=int, default=100, help="dots per inch of 2D frames, 8 inches wide [-] (default 100)")
+    p.add_argument("--surface", action="store_true", help="3D runs: draw the fluid as its free surface coloured by speed, from "
+                   "sphflow surface's files (reconstructed first where missing) (default: the particles)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
 
 
@@ -176,7 +178,7 @@ def _render(args: argparse.Namespace) -> int:
     from .animate import render_video
 
     path = render_video(args.run_dir, args.out, field=args.field, fmt=args.fmt, fps=args.fps, progress=not args.no_progress,
-                        dpi=args.dpi)
+                        dpi=args.dpi, surface=args.surface)
     print(f"sphflow: {path} ({path.stat().st_size / 1e6:.2f} MB)", file=sys.stderr)
     return 0
 
@@ -184,7 +186,8 @@ def _render(args: argparse.Namespace) -> int:
 def _add_surface_parser(commands) -> None:
     p = commands.add_parser("surface", help="reconstruct the fluid's free surface in every frame of a 3D run",
                             description="Writes RUN_DIR/surfaces/surface_*.vtp (triangle meshes with the speed) and their "
-                            "index RUN_DIR/surface.pvd, which ParaView opens beside run.pvd.")
+                            "index RUN_DIR/surface.pvd, and adds them to run.pvd as part 1 of each time step: ParaView opens the "
+                            "particles and the surface together from run.pvd.")
     p.add_argument("run_dir", type=Path, help="the --out directory of a 3D run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
 

@@ -4,8 +4,9 @@ splashsurf interpolates the SPH "colour field" (sum of m_b / rho0 W) on a
 marching-cubes grid and extracts its iso surface: a closed triangle mesh
 around the fluid, the speed interpolated onto its vertices.
 :func:`write_surfaces` writes one ``surfaces/surface_*.vtp`` per frame and a
-``surface.pvd`` index beside the run's ``run.pvd`` (ParaView opens both; the
-particle index is left as it is, for the readers of the frames).
+``surface.pvd`` index, and adds the surfaces to the run's ``run.pvd`` as part
+1 of each time step, so that ParaView opens particles and surface together
+(docs/runs.md; the readers of the frames take part 0).
 """
 
 from __future__ import annotations
@@ -13,12 +14,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from typing import Any, Mapping
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .io import atomic_path
+from .io import SURFACE_PART, read_pvd, write_pvd
 
 #: Marching-cubes voxel edge in particle radii (spacing / 2): half a radius
 #: resolves a spacing with four voxels.
@@ -87,10 +87,28 @@ def write_surfaces(run_dir: os.PathLike | str, progress: bool = False) -> Path:
     finally:
         if bar is not None:
             bar.close()
-    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
-    lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>' for t, f in entries]
-    lines += ["  </Collection>", "</VTKFile>", ""]
     index = frames.run_dir / "surface.pvd"
-    with atomic_path(index) as tmp:
-        tmp.write_text("\n".join(lines), encoding="utf-8")
+    write_pvd(index, [(0, t, f) for t, f in entries])
+    # run.pvd lists the surfaces too, as part 1 beside each frame's particles
+    # (part 0): ParaView opens both as one multiblock series.
+    run_pvd = frames.run_dir / "run.pvd"
+    kept = [e for e in read_pvd(run_pvd) if e[0] != SURFACE_PART]
+    write_pvd(run_pvd, kept + [(SURFACE_PART, t, f) for t, f in entries])
     return index
+
+
+def surface_files(run_dir: os.PathLike | str) -> list[Path] | None:
+    """The surface file of every frame of a run, in frame order, from its
+    surface.pvd (written by :func:`write_surfaces`), or None if that index is
+    missing or does not cover every frame with an existing file."""
+    from .io import open_run
+
+    frames = open_run(run_dir)
+    index = frames.run_dir / "surface.pvd"
+    if not index.is_file():
+        return None
+    by_time = {t: frames.run_dir / f for _, t, f in read_pvd(index)}
+    files = [by_time.get(t) for t in frames.times]
+    if any(f is None or not f.is_file() for f in files):
+        return None
+    return files  # type: ignore[return-value]

@@ -25,7 +25,7 @@ import xml.etree.ElementTree as ElementTree
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Optional
+from typing import Any, Iterator, Optional, Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -108,13 +108,12 @@ class FrameSeries:
         self.frames_dir = self.out_dir / "frames"
         self.frames_dir.mkdir(parents=True, exist_ok=True)
         self.entries: list[tuple[float, str]] = []
+        #: Other blocks of the index (the free surfaces of `sphflow surface`, part 1): (part, time, file).
+        self.others: list[tuple[int, float, str]] = []
         if keep_until is not None and self.pvd_path.is_file():
-            try:
-                datasets = ElementTree.parse(self.pvd_path).getroot().iter("DataSet")
-                self.entries = [(float(e.attrib["timestep"]), e.attrib["file"]) for e in datasets]
-            except (ElementTree.ParseError, KeyError, ValueError) as err:
-                raise ValueError(f"cannot read the frame index {self.pvd_path}: {err}") from None
-            self.entries = [(t, f) for t, f in self.entries if t <= keep_until and (self.out_dir / f).is_file()]
+            listing = read_pvd(self.pvd_path)
+            self.entries = [(t, f) for part, t, f in listing if part == FRAME_PART and t <= keep_until and (self.out_dir / f).is_file()]
+            self.others = [(part, t, f) for part, t, f in listing if part != FRAME_PART and t <= keep_until]
             listed = {self.out_dir / f for _, f in self.entries}
             for path in self.frames_dir.glob("frame_*.vtp"):
                 if path not in listed:
@@ -139,11 +138,35 @@ class FrameSeries:
         return max(numbers, default=-1) + 1
 
     def _write_index(self) -> None:
-        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
-        lines += [f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>' for t, f in self.entries]
-        lines += ["  </Collection>", "</VTKFile>", ""]
-        with atomic_path(self.pvd_path) as tmp:
-            tmp.write_text("\n".join(lines), encoding="utf-8")
+        write_pvd(self.pvd_path, [(FRAME_PART, t, f) for t, f in self.entries] + self.others)
+
+
+#: The block of a run.pvd entry: the particle frames are part 0; `sphflow
+#: surface` adds the free surfaces as part 1, so that ParaView opens both
+#: as one multiblock series (readers of the frames take part 0 only).
+FRAME_PART = 0
+SURFACE_PART = 1
+
+
+def read_pvd(path: Path) -> list[tuple[int, float, str]]:
+    """The (part, time [s], file) entries of a .pvd index (a missing part is 0);
+    ValueError naming the file if it cannot be read."""
+    try:
+        datasets = ElementTree.parse(path).getroot().iter("DataSet")
+        return [(int(e.attrib.get("part", "0") or 0), float(e.attrib["timestep"]), e.attrib["file"]) for e in datasets]
+    except (ElementTree.ParseError, KeyError, ValueError) as err:
+        raise ValueError(f"cannot read the frame index {path}: {err}") from None
+
+
+def write_pvd(path: Path, entries: Sequence[tuple[int, float, str]]) -> None:
+    """A .pvd index of (part, time [s], file) entries, in time order (parts in
+    order within a time), written atomically."""
+    lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
+    lines += [f'    <DataSet timestep="{t:.9g}" group="" part="{part}" file={quoteattr(f)}/>'
+              for part, t, f in sorted(entries, key=lambda e: (e[1], e[0]))]
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines), encoding="utf-8")
 
 
 def write_state(path: Path, sim) -> None:
@@ -285,11 +308,7 @@ def open_run(run_dir: os.PathLike | str, masses: Optional[ArrayLike] = None) -> 
         found = len(list((root / "frames").glob("*.vtp"))) if (root / "frames").is_dir() else 0
         extra = f" ({found} frames/*.vtp without the index)" if found else ""
         raise ValueError(f"no frames in {root}: run.pvd is missing{extra}; is this the --out directory of a run?")
-    try:
-        datasets = ElementTree.parse(pvd).getroot().iter("DataSet")
-        entries = [(float(e.attrib["timestep"]), root / e.attrib["file"]) for e in datasets]
-    except (ElementTree.ParseError, KeyError, ValueError) as err:
-        raise ValueError(f"cannot read the frame index {pvd}: {err}") from None
+    entries = [(t, root / f) for part, t, f in read_pvd(pvd) if part == FRAME_PART]
     if not entries:
         raise ValueError(f"no frames in {root}: run.pvd lists none")
     absent = [str(p) for _, p in entries if not p.is_file()]

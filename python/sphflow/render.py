@@ -31,12 +31,16 @@ RENDER_TIMEOUT_S = 180
 
 
 def render_in_child(frame: Path, png: Path, title: str = "", field: str = "speed",
-                    limits: Optional[tuple[float, float]] = None, config: Optional[Mapping[str, Any]] = None) -> tuple[bool, str]:
+                    limits: Optional[tuple[float, float]] = None, config: Optional[Mapping[str, Any]] = None,
+                    surface_mesh: Optional[Path] = None) -> tuple[bool, str]:
     """Render ``frame`` to ``png`` with PyVista in a child process: (ok, reason if not).
-    With ``config`` (spacing, h, rho0) the fluid is drawn as its free surface."""
+    With ``config`` (spacing, h, rho0) the fluid is drawn as its free surface,
+    reconstructed here; with ``surface_mesh``, as that surface file."""
     cmd = [sys.executable, "-m", "sphflow._render_child", str(frame), str(png), "--title", title, "--field", field]
     if limits is not None:
         cmd += ["--limits", repr(float(limits[0])), repr(float(limits[1]))]
+    if surface_mesh is not None:
+        cmd += ["--surface-mesh", str(surface_mesh)]
     if config is not None and all(key in config for key in ("spacing", "h", "rho0")):
         cmd += ["--surface", *(repr(float(config[key])) for key in ("spacing", "h", "rho0"))]
     try:
@@ -54,12 +58,14 @@ def _frame_dim(cloud: Any) -> int:
 
 
 def render_frame(frame: Path, png: Path, title: str = "", *, field: str = "speed", limits: Optional[tuple[float, float]] = None,
-                 config: Optional[Mapping[str, Any]] = None, bounds: Optional[Sequence[Sequence[float]]] = None) -> str:
+                 config: Optional[Mapping[str, Any]] = None, bounds: Optional[Sequence[Sequence[float]]] = None,
+                 surface_mesh: Optional[Path] = None) -> str:
     """Picture of a frame coloured by ``field`` over ``limits`` (default: this
     frame's range). ``config`` (a run's settings: spacing, domain, h, kernel)
     sizes the particles (without it, their spacing is measured) and, for a 3D
     speed picture, lets the fluid be drawn as its free surface; ``bounds``
-    (lo, hi) [m] frame a 2D picture (default: this frame's particles). Returns the renderer used: "matplotlib" for 2D,
+    (lo, hi) [m] frame a 2D picture (default: this frame's particles); ``surface_mesh``
+    (a 3D frame's surface file) is drawn as the fluid. Returns the renderer used: "matplotlib" for 2D,
     "pyvista" for 3D, or "matplotlib" for 3D when GL rendering is not available
     here (with a RuntimeWarning)."""
     import pyvista as pv
@@ -69,7 +75,7 @@ def render_frame(frame: Path, png: Path, title: str = "", *, field: str = "speed
     cloud = pv.read(str(frame))
     dim = _frame_dim(cloud)
     if dim == 3:
-        ok, reason = render_in_child(frame, png, title, field, limits, config)
+        ok, reason = render_in_child(frame, png, title, field, limits, config, surface_mesh)
         if ok:
             return "pyvista"
         warnings.warn(f"PyVista off-screen rendering is not available here ({reason}); drawing {png.name} with matplotlib instead "
