@@ -130,6 +130,39 @@ def series_solution(kind: str, eta: np.ndarray, tau: float, terms: int = 200) ->
 TAUS = {"t = 0.1": 0.1, "t = 0.5": 0.5, "steady": 1.0}
 
 
+def profile_error(scene: Scene, kind: str, t: float, x: np.ndarray, u: np.ndarray) -> float:
+    """The largest |v - v_series| / u_ref over the fluid's layers at time t [s],
+    from the fluid's positions ``x`` (N, 2) and velocities along x [m/s]."""
+    from ..validation.common import layer_means
+
+    p = scene.params
+    y, means, _ = layer_means(x[:, 1], u / p["u_ref"], scene.config.spacing)
+    return float(np.max(np.abs(means - series_solution(kind, y / p["gap"], t / p["time_scale"]))))
+
+
+class ProfileProbe:
+    """The velocity profile's largest deviation from Morris et al.'s series
+    at the last sample (the summary's "profile")."""
+
+    def __init__(self, scene: Scene, kind: str) -> None:
+        self.scene, self.kind = scene, kind
+        self.fluid = scene.kinds == FLUID
+        self.last: dict[str, Any] = {}
+
+    def sample(self, t: float, sim) -> None:
+        error = profile_error(self.scene, self.kind, t, sim.positions()[self.fluid], sim.velocities()[self.fluid, 0])
+        self.last = {"t": t, "tau": t / self.scene.params["time_scale"], "max_error": error}
+
+    def finish(self, out_dir: Path) -> dict[str, Any]:
+        return {"profile": self.last}
+
+
+def _errors(summary: dict[str, Any]) -> dict[str, float]:
+    # |v - v_series| / u_ref at the end of the run, the worst layer.
+    error = summary.get("profile", {}).get("max_error")
+    return {} if error is None else {"profile": float(error)}
+
+
 def profile_errors(kind: str, n: int):
     """Run the start-up flow with n particles across the gap; the largest
     |v - v_series| / u_ref over the layers at each time, and the profiles."""
@@ -210,7 +243,9 @@ POISEUILLE = Case(
     builder=poiseuille,
     t_end=1.0,
     summary="channel flow driven by a body force, from rest to steady (t = gap^2 / nu); Morris et al. (1997) series",
+    probes=lambda scene: [ProfileProbe(scene, "poiseuille")],
     validation=CHANNEL_FLOWS,
+    errors=_errors,
 )
 
 COUETTE = Case(
@@ -218,5 +253,7 @@ COUETTE = Case(
     builder=couette,
     t_end=1.0,
     summary="channel flow driven by the upper plate, from rest to steady (t = gap^2 / nu); Morris et al. (1997) series",
+    probes=lambda scene: [ProfileProbe(scene, "couette")],
     validation=CHANNEL_FLOWS,
+    errors=_errors,
 )

@@ -71,6 +71,52 @@ def exact_pressure(depth, rho0: float, c0: float, gamma: float, g: float):
     return b * ((1 + (gamma - 1) * rho0 * g * np.asarray(depth) / (gamma * b)) ** (gamma / (gamma - 1)) - 1)
 
 
+def pressure_profile_error(scene: Scene, x: np.ndarray, pressures: np.ndarray):
+    """(max |p - p_exact| / p_exact over the fluid's layers below the top 3,
+    (layer heights, layer mean pressures, exact pressures, surface height)),
+    from the fluid's positions ``x`` (N, D) and pressures [Pa]; the vertical is the last axis."""
+    from ..validation.common import layer_means
+
+    dx, p = scene.config.spacing, scene.params
+    z = x[:, -1]
+    surface = z.max() + dx / 2
+    y, pressure, _ = layer_means(z, pressures, dx)
+    exact = exact_pressure(surface - y, p["rho0"], p["c0"], scene.config.gamma, p["g"])
+    below = y < surface - 3 * dx
+    if not np.any(below):
+        return float("nan"), (y, pressure, exact, surface)
+    return float(np.max(np.abs(pressure[below] - exact[below]) / exact[below])), (y, pressure, exact, surface)
+
+
+class RestProbe:
+    """The tank's hydrostatic pressure profile error and its kinetic energy
+    KE / (M g H / 2) at the last sample (the summary's "rest")."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.fluid = scene.kinds == FLUID
+        self.last: dict[str, Any] = {}
+
+    def sample(self, t: float, sim) -> None:
+        x, v = sim.positions()[self.fluid], sim.velocities()[self.fluid]
+        mass = sim.masses()[self.fluid]
+        p = self.scene.params
+        ke = 0.5 * float(np.sum(mass * np.einsum("ij,ij->i", v, v))) / (mass.sum() * p["g"] * p["depth"] / 2)
+        error, _ = pressure_profile_error(self.scene, x, sim.pressures()[self.fluid])
+        self.last = {"t": t, "pressure_profile_error": error, "kinetic_energy": ke}
+
+    def finish(self, out_dir: Path) -> dict[str, Any]:
+        return {"rest": self.last}
+
+
+def _errors(summary: dict[str, Any]) -> dict[str, float]:
+    # At the end of the run: the pressure profile's deviation from the exact
+    # hydrostatic one, and the kinetic energy over M g H / 2 (0 at rest).
+    rest = summary.get("rest", {})
+    return {name: float(rest[key]) for name, key in (("pressure_profile", "pressure_profile_error"), ("kinetic_energy", "kinetic_energy"))
+            if rest.get(key) is not None and np.isfinite(rest[key])}
+
+
 def validate(out: Path, quick: bool) -> list:
     """The still tank's rows of the validation report and still_tank.png."""
     # Imported when run: sphflow.validation imports the registry.
@@ -93,12 +139,7 @@ def validate(out: Path, quick: bool) -> list:
             v = sim.velocities()[fluid]
             t.append(sim.time)
             ke.append(0.5 * np.sum(mass * np.einsum("ij,ij->i", v, v)) / pe_scale)
-        x = sim.positions()[fluid]
-        surface = x[:, 1].max() + dx / 2
-        y, pressure, _ = layer_means(x[:, 1], sim.pressures()[fluid], dx)
-        exact = exact_pressure(surface - y, p["rho0"], p["c0"], scene.config.gamma, p["g"])
-        below = y < surface - 3 * dx
-        profile_error = float(np.max(np.abs(pressure[below] - exact[below]) / exact[below]))
+        profile_error, (y, pressure, exact, surface) = pressure_profile_error(scene, sim.positions()[fluid], sim.pressures()[fluid])
         wall = elapsed()
 
     plt = pyplot()
@@ -137,5 +178,7 @@ CASE = Case(
     builder=still_tank,
     t_end=2.0,
     summary="water at rest in a tank: the hydrostatic pressure profile, and no spurious motion",
+    probes=lambda scene: [RestProbe(scene)],
     validation=ValidationGroup("still_tank", validate),
+    errors=_errors,
 )

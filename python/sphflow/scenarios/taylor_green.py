@@ -94,19 +94,56 @@ def kinetic_energy(masses: np.ndarray, velocities: np.ndarray) -> float:
 T_END = 2.0
 
 
+#: Samples of the kinetic energy over 0 <= t <= T_END (the first at t = 0).
+DECAY_SAMPLES = 41
+
+
+def fitted_rate(t: np.ndarray, ke: np.ndarray) -> tuple[np.ndarray, float]:
+    """(KE/KE0, the least-squares slope of log(KE/KE0) against t [1/s])."""
+    ke = np.asarray(ke) / ke[0]
+    return ke, float(np.polyfit(np.asarray(t), np.log(ke), 1)[0])
+
+
 def decay(n: int, **options):
     """(t, KE/KE0, fitted decay rate, exact rate) on an n x n lattice."""
     scene = taylor_green(n=n, **options)
     sim = scene.simulation()
     mass = sim.masses()
-    t = np.linspace(0.0, T_END, 41)
+    t = np.linspace(0.0, T_END, DECAY_SAMPLES)
     ke = []
     for ti in t:
         sim.advance_to(float(ti))
         ke.append(kinetic_energy(mass, sim.velocities()))
-    ke = np.array(ke) / ke[0]
-    rate = float(np.polyfit(t, np.log(ke), 1)[0])
+    ke, rate = fitted_rate(t, np.array(ke))
     return t, ke, rate, scene.params["decay_rate"]
+
+
+class DecayProbe:
+    """The kinetic energy at every sample of a run and its fitted decay rate
+    against the exact one (the summary's "decay"). A run to T_END with 10
+    frames samples it where :func:`decay` does (4 samples a frame)."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.exact = float(scene.params["decay_rate"])
+        self.t: list[float] = []
+        self.ke: list[float] = []
+
+    def sample(self, t: float, sim) -> None:
+        self.t.append(t)
+        self.ke.append(kinetic_energy(sim.masses(), sim.velocities()))
+
+    def finish(self, out_dir: Path) -> dict[str, Any]:
+        if len(self.t) < 2 or self.ke[0] <= 0:
+            return {"decay": {"no_comparison": "fewer than two samples of the kinetic energy"}}
+        ke, rate = fitted_rate(np.array(self.t), np.array(self.ke))
+        return {"decay": {"t": self.t, "ke": ke.tolist(), "rate": rate, "exact": self.exact,
+                          "error": abs(rate - self.exact) / abs(self.exact)}}
+
+
+def _errors(summary: dict[str, Any]) -> dict[str, float]:
+    # The relative error of the fitted kinetic-energy decay rate (the validation's row).
+    error = summary.get("decay", {}).get("error")
+    return {} if error is None else {"decay_rate": float(error)}
 
 
 def validate(out: Path, quick: bool) -> list:
@@ -171,5 +208,8 @@ CASE = Case(
     builder=taylor_green,
     t_end=T_END,
     summary="the periodic Taylor-Green vortex at Re = 100: kinetic energy decays as exp(-16 pi^2 t / Re)",
+    outputs=(),
+    probes=lambda scene: [DecayProbe(scene)],
     validation=ValidationGroup("taylor_green", validate),
+    errors=_errors,
 )
