@@ -12,6 +12,9 @@ Cases:
 Variants: the default (Wendland C2, continuity + delta-SPH, CFL 0.3), the
 cubic spline, density summation (dam break), CFL 0.15 and 0.35; PySPH's
 dam_break_2d (WCSPH) at the same spacings. Wall time is the step loop's.
+The sphflow runs are two studies on the sweep engine (sphflow.sweep, a
+LocalCluster running one run at a time on 2 threads); --sweeps DIR keeps
+their run directories.
 Writes benches/results/speed_accuracy.json and speed_accuracy.png (log-log,
 the Pareto front drawn).
 
@@ -28,10 +31,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
-
-import numpy as np
 
 import smoke
 from machine import describe
@@ -57,35 +59,50 @@ TGV_VARIANTS = {
 }
 
 
-def dam_break_point(dx: float, options: dict) -> dict:
-    from sphflow.scenarios.dam_break.front import GATE_SHIFT_T, front_deviation, martin_moyce_scaling, surge_front
-    from sphflow.scenarios.dam_break.reference import martin_moyce_front
-    from sphflow.scenarios import dam_break
-    from sphflow.simulation import DivergenceError
-
-    scene = dam_break(dx=dx, width=1.0, height=2.0, tank_length=4.0, tank_height=4.0)
-    sim = scene.simulation(threads=2, **options)
-    t = np.arange(0.0, 0.62, 0.005)
-    x = []
-    try:
-        for ti in t:
-            sim.advance_to(float(ti))
-            x.append(surge_front(sim.positions(), scene.kinds, dx))
-    except DivergenceError as err:
-        return {"dx": dx, "error": None, "wall_s": sim.stats()["wall_s"], "status": f"diverged: {err.reason} at t = {err.time:.3f} s"}
-    T, Z = martin_moyce_scaling(t, np.array(x), 1.0, 2.0, 9.81)
-    T_ref, Z_ref = martin_moyce_front()
-    d = front_deviation(T, Z, T_ref, Z_ref, shift=GATE_SHIFT_T, T_max=2.5)
-    return {"dx": dx, "n_particles": sim.n_particles, "n_steps": sim.n_steps, "error": d["max_abs"], "wall_s": sim.stats()["wall_s"],
-            "status": "completed"}
+#: The dam break of the study: PySPH's geometry (Martin & Moyce n^2 = 2).
+DAM_BREAK = {"width": 1.0, "height": 2.0, "tank_length": 4.0, "tank_height": 4.0}
+#: Simulated time of each dam break and its frames: 31 frames of 4 samples
+#: each put the front's samples every 0.005 s, as the study always had them.
+DAM_BREAK_T_END, DAM_BREAK_FRAMES = 0.62, 31
+#: Ten frames of 4 samples to T_END: the kinetic energy at the 41 times the
+#: validation's decay() fits (taylor_green.DECAY_SAMPLES).
+TGV_FRAMES = 10
 
 
-def tgv_point(n: int, options: dict) -> dict:
-    from sphflow.scenarios.taylor_green import decay
+def study(case: str, points: list[dict], t_end: float, n_frames: int, where: Path) -> list[dict]:
+    """The rows of a sweep of ``points`` of ``case`` on the sweep engine (a
+    LocalCluster), in the order given: one run at a time on 2 threads, so
+    that the wall times are those of a run alone on this machine. Re-running
+    reuses the runs complete in ``where``."""
+    from sphflow import sweep
+    from sphflow.studies.engine import available_cores
 
-    start = time.perf_counter()
-    t, ke, rate, exact = decay(n, **options)
-    return {"n": n, "error": abs(rate - exact) / abs(exact), "wall_s": time.perf_counter() - start, "status": "completed"}
+    threads = min(2, available_cores())
+    result = sweep(case, points=points, t_end=t_end, n_frames=n_frames, out_dir=where, workers=1, threads_per_run=threads,
+                   progress=False)
+    return result.rows
+
+
+def point_of(row: dict, error_name: str, **keys) -> dict:
+    """A row of the sweep as a point of this study's JSON."""
+    status = row["status"] if row["status"] != "diverged" else f"diverged: {row['error']}"
+    error = row["errors"].get(error_name) if row["status"] == "completed" else None
+    return {**keys, "n_particles": row["n_particles"], "n_steps": row["n_steps"], "error": error, "wall_s": row["wall_s"],
+            "status": status}
+
+
+def dam_break_points(dx_values, variants: dict, where: Path) -> dict:
+    points = [{"dx": dx, **DAM_BREAK, **options} for options in variants.values() for dx in dx_values]
+    rows = iter(study("dam-break", points, DAM_BREAK_T_END, DAM_BREAK_FRAMES, where))
+    return {name: [point_of(next(rows), "front_deviation", dx=dx) for dx in dx_values] for name in variants}
+
+
+def tgv_points(n_values, variants: dict, where: Path) -> dict:
+    from sphflow.scenarios.taylor_green import T_END
+
+    points = [{"n": n, **options} for options in variants.values() for n in n_values]
+    rows = iter(study("taylor-green", points, T_END, TGV_FRAMES, where))
+    return {name: [point_of(next(rows), "decay_rate", n=n) for n in n_values] for name in variants}
 
 
 def pareto(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -104,6 +121,8 @@ def main() -> int:
     parser.add_argument("--no-pysph", action="store_true", help="skip PySPH")
     parser.add_argument("--chart-only", action="store_true", help="redraw the chart from the committed JSON")
     parser.add_argument("--smoke", action="store_true", help="the whole path at a tiny size, into a temporary directory (seconds)")
+    parser.add_argument("--sweeps", type=Path, help="keep the studies' run directories here; a second call reuses the complete "
+                                                    "runs (their wall times too) (default: a temporary directory)")
     args = parser.parse_args()
     if args.chart_only:
         chart(json.loads((RESULTS / "speed_accuracy.json").read_text()), RESULTS / "speed_accuracy.png")
@@ -114,19 +133,18 @@ def main() -> int:
     if args.smoke:
         where = out = smoke.directory("speed_accuracy")
         dam_dx, tgv_n = (0.1, 0.0625), (10, 12)
-    results: dict = {"dam_break": {}, "taylor_green": {}}
-    for name, options in DAM_BREAK_VARIANTS.items():
-        results["dam_break"][name] = []
-        for dx in dam_dx:
-            r = dam_break_point(dx, options)
-            results["dam_break"][name].append(r)
-            print(f"speed_accuracy: dam break {name}, dx = {dx}: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})", flush=True)
-    for name, options in TGV_VARIANTS.items():
-        results["taylor_green"][name] = []
-        for n in tgv_n:
-            r = tgv_point(n, options)
-            results["taylor_green"][name].append(r)
-            print(f"speed_accuracy: Taylor-Green {name}, {n}^2: error {r['error']:.4f}, {r['wall_s']:.1f} s", flush=True)
+    # The runs go through the sweep engine (sphflow.sweep): the bench's own
+    # study is a user's study. Its run directories are temporary unless --sweeps.
+    with tempfile.TemporaryDirectory(prefix="speed_accuracy-") as tmp:
+        sweeps = args.sweeps or (where or Path(tmp))
+        results: dict = {"dam_break": dam_break_points(dam_dx, DAM_BREAK_VARIANTS, sweeps / "dam_break"),
+                         "taylor_green": tgv_points(tgv_n, TGV_VARIANTS, sweeps / "taylor_green")}
+    for name, points in results["dam_break"].items():
+        for r in points:
+            print(f"speed_accuracy: dam break {name}, dx = {r['dx']}: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})", flush=True)
+    for name, points in results["taylor_green"].items():
+        for r in points:
+            print(f"speed_accuracy: Taylor-Green {name}, {r['n']}^2: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})", flush=True)
     python = None
     if not args.no_pysph:
         import peers

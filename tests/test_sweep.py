@@ -224,6 +224,7 @@ def sphflow_cli(*args, timeout=30):
     ("alfa=0.1", "--param alfa: not a parameter of dam-break nor a solver setting (did you mean alpha?)"),
     ("kernel=gaussian", "--param kernel: expected one of wendland_c2, cubic_spline"),
     ("dx=fine", "--param dx: could not convert string to float: 'fine'"),
+    ("density_window=0.5", "--param density_window: a pair or vector has no --param form; sweep it from Python"),
 ])
 def test_bad_params_give_one_clear_line(tmp_path, param, message):
     done = sphflow_cli("sweep", "dam-break", "--param", param, "--out", str(tmp_path / "x"))

@@ -67,10 +67,19 @@ def sweepables(case: Case) -> dict[str, Sweepable]:
     then the solver's model settings that the builder does not name."""
     out = {p.name: Sweepable(p.name, _choice(p.kind, p.choices), f"a parameter of {case.name}") for p in case.parameters()}
     for s in SETTINGS:
-        parse = _setting_parser(s.kind, s.choices)
-        if s.group == "model" and parse is not None and s.name not in out:
+        parse = _setting_parser(s.kind, s.choices) or _no_text_form(s.name)
+        if s.group == "model" and s.name not in out:
             out[s.name] = Sweepable(s.name, parse, "a solver setting")
     return out
+
+
+def _no_text_form(name: str) -> Callable[[str], Any]:
+    """The parser of a pair or vector setting: swept from Python (points or
+    params with tuples), not from a --param's text."""
+    def parse(text: str) -> Any:
+        raise ValueError(f"a pair or vector has no --param form; sweep it from Python: sphflow.sweep(..., points=[{{{name!r}: (...)}}])")
+
+    return parse
 
 
 def resolve_case(case: "Case | str") -> Case:
