@@ -99,8 +99,12 @@ def connect(scheduler: Optional[str], workers: Optional[int], threads_per_run: O
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
         # One task at a time per worker process (threads_per_worker=1): the
         # core's threads are the run's, never shared by two runs.
+        # No dashboard; the scheduler's HTTP server (metrics, health) on a
+        # free port: on its default, 8787, any other Dask scheduler on this
+        # machine (a user's, a test's) would make it warn and move.
         cluster = stack.enter_context(LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                                   dashboard_address=None, memory_limit=0))
+                                                   dashboard_address=None, memory_limit=0,
+                                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}))
         client = stack.enter_context(Client(cluster))
     return client, threads
 
