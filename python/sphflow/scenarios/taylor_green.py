@@ -146,18 +146,39 @@ def _errors(summary: dict[str, Any]) -> dict[str, float]:
     return {} if error is None else {"decay_rate": float(error)}
 
 
+def _decays(out: Path, points: list[dict[str, Any]]) -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
+    """(t, KE/KE0, fitted rate, exact rate, wall time [s]) of each point (taylor_green
+    keywords), run as one sweep into out/sweeps/taylor_green (cleared first:
+    a validation measures the code as it is, never reuses older runs)."""
+    import shutil
+
+    from ..studies import sweep
+
+    where = out / "sweeps" / "taylor_green"
+    shutil.rmtree(where, ignore_errors=True)
+    result = sweep("taylor-green", points=points, t_end=T_END, n_frames=(DECAY_SAMPLES - 1) // 4, out_dir=where, progress=False)
+    decays = []
+    for row in result.rows:
+        if row["status"] != "completed":
+            raise RuntimeError(f"taylor-green {row['settings']}: {row['status']}: {row['error']}")
+        d = result.summaries[row["key"]]["decay"]
+        decays.append((np.array(d["t"]), np.array(d["ke"]), float(d["rate"]), float(d["exact"]), float(row["elapsed_s"])))
+    return decays
+
+
 def validate(out: Path, quick: bool) -> list:
     """The vortex's rows of the validation report and taylor_green.png."""
     # Imported when run: sphflow.validation imports the registry.
-    from ..validation.common import observed_order, pyplot, stopwatch
+    from ..validation.common import observed_order, pyplot
     from ..validation.result import CaseResult
 
     ns = (25, 50) if quick else (25, 50, 100)
+    # Every run of the group is one study on the sweep engine (sphflow.sweep,
+    # a LocalCluster): the runs of decay() (the same samples, the same
+    # numbers), side by side on the cores.
+    decays = _decays(out, [{"n": n} for n in ns] + [{"n": 50, "shifting": 0.0}])
     results, curves, errors = [], {}, []
-    for n in ns:
-        with stopwatch() as elapsed:
-            t, ke, rate, exact = decay(n)
-            wall = elapsed()
+    for n, (t, ke, rate, exact, wall) in zip(ns, decays):
         error = abs(rate - exact) / abs(exact)
         errors.append(error)
         curves[f"{n} x {n}"] = (t, ke)
@@ -172,9 +193,7 @@ def validate(out: Path, quick: bool) -> list:
     results.append(CaseResult("taylor-green convergence", "exact decay", "observed order of the rate error", order, None,
                               ", ".join(f"{n}x{n}" for n in ns), 0.0, kind="info", chart="taylor_green.png"))
     # Where plain WCSPH fails: no shifting.
-    with stopwatch() as elapsed:
-        t_plain, ke_plain, rate_plain, exact = decay(50, shifting=0.0)
-        wall = elapsed()
+    t_plain, ke_plain, rate_plain, exact, wall = decays[-1]
     plain_error = abs(rate_plain - exact) / abs(exact)
     results.append(CaseResult("taylor-green without shifting (fails)", "exact decay", "rate error (failure shown if >= 0.5)",
                               plain_error, 0.5, "50 x 50, no shifting", wall, kind="min", chart="taylor_green.png",
