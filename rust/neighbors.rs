@@ -269,7 +269,7 @@ impl<const D: usize> CellGrid<D> {
     /// `x` (strictly), with r = x_b - x at the nearest periodic image. Exact
     /// while radius + (the most any particle moved since the sort) is at
     /// most `min_cell_width()`; the caller checks that.
-    pub fn for_each_near_point(
+    pub fn for_each_particle_near(
         &self,
         x: &SVector<f64, D>,
         pos: &[SVector<f64, D>],
@@ -814,7 +814,7 @@ mod tests {
         let mut found_some = 0;
         for point in &points {
             let mut found = Vec::new();
-            grid.for_each_near_point(point, &moved, radius, |b, r| {
+            grid.for_each_particle_near(point, &moved, radius, |b, r| {
                 let mut image = moved[b] - point;
                 for k in 0..D {
                     if periodic[k] {

@@ -1,7 +1,7 @@
 """Command line: ``sphflow scenes``, ``sphflow run NAME [options] --out DIR``,
 ``sphflow flux RUN_DIR (--cv FILE | --box ...) --out FILE.csv``,
 ``sphflow sweep CASE --param NAME=V1,V2 ... --out DIR``,
-``sphflow render RUN_DIR [--field F] [--mp4|--gif] [--fps N]``, ``sphflow surface RUN_DIR`` and
+``sphflow render RUN_DIR [--field F] [--mp4|--gif] [--fps N] [--surface]``, ``sphflow surface RUN_DIR`` and
 ``sphflow validate [--quick] --out DIR``.
 
 ``sphflow run SCENE.toml [--out DIR]`` runs a scene file (docs/scene-file.md).
@@ -205,6 +205,8 @@ def _add_render_parser(commands) -> None:
     p.add_argument("--fps", type=float, default=10.0, help="frames per second of the animation [1/s] (default 10)")
     p.add_argument("--out", type=Path, help="file to write (default RUN_DIR/SCENE_FIELD.mp4, or .gif without imageio-ffmpeg)")
     p.add_argument("--dpi", type=int, default=100, help="dots per inch of 2D frames, 8 inches wide [-] (default 100)")
+    p.add_argument("--surface", action="store_true", help="3D runs: draw the fluid as its free surface coloured by speed, from "
+                   "sphflow surface's files (reconstructed first where missing) (default: the particles)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
 
 
@@ -212,7 +214,7 @@ def _render(args: argparse.Namespace) -> int:
     from .animate import render_video
 
     path = render_video(args.run_dir, args.out, field=args.field, fmt=args.fmt, fps=args.fps, progress=not args.no_progress,
-                        dpi=args.dpi)
+                        dpi=args.dpi, surface=args.surface)
     print(f"sphflow: {path} ({path.stat().st_size / 1e6:.2f} MB)", file=sys.stderr)
     return 0
 
@@ -220,7 +222,8 @@ def _render(args: argparse.Namespace) -> int:
 def _add_surface_parser(commands) -> None:
     p = commands.add_parser("surface", help="reconstruct the fluid's free surface in every frame of a 3D run",
                             description="Writes RUN_DIR/surfaces/surface_*.vtp (triangle meshes with the speed) and their "
-                            "index RUN_DIR/surface.pvd, which ParaView opens beside run.pvd.")
+                            "index RUN_DIR/surface.pvd, and adds them to run.pvd as part 1 of each time step: ParaView opens the "
+                            "particles and the surface together from run.pvd.")
     p.add_argument("run_dir", type=Path, help="the --out directory of a 3D run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
 
@@ -372,7 +375,7 @@ def _run(args: argparse.Namespace) -> int:
     case = REGISTRY[args.scenario]
     from .probe_tables import probes_from_options
 
-    scene = case.builder(**case_options(args, case), **solver_options(args))
+    scene = case.builder(**case.options_for(args.t_end, case_options(args, case)), **solver_options(args))
     asked = probes_from_options(args.probe, scene.config)
     prepare_run_dir(args.out, overwrite=args.overwrite)
     probes: list[Any] = list(case.probes(scene)) + asked
@@ -383,6 +386,8 @@ def _run(args: argparse.Namespace) -> int:
         probes.append(ControlVolumeProbe(surface, scene.config, **_cv_options(args, scene.config.spacing)))
     print(f"sphflow: {scene.name}, {scene.dim}D, {scene.n_fluid} fluid + {scene.n_wall} wall particles, "
           f"dx = {scene.config.spacing:g} m, h = {scene.config.h:g} m, c0 = {scene.config.c0:.4g} m/s -> {args.out}", file=sys.stderr)
+    for text in scene.resolution_warnings():
+        print(f"sphflow: warning: {text}", file=sys.stderr)
     summary = run(scene, args.out, args.t_end, n_frames=args.frames, frame_dt=args.frame_dt, threads=args.threads,
                   progress=not args.no_progress, probes=probes, picture=not args.no_picture, checkpoint_every=args.checkpoint_every,
                   probe_rate=args.probe_rate)
@@ -398,7 +403,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"sphflow: control volume: {summary['flux']['samples']} samples in flux.csv; mass balance mismatch "
               f"{r['relative_residual']:.1%} of the {r['entered']:.6g} that entered", file=sys.stderr)
     for text in summary["warnings"]:
-        print(f"sphflow: warning: {text}", file=sys.stderr)
+        if text not in summary["scene_warnings"]:  # those were printed before the run
+            print(f"sphflow: warning: {text}", file=sys.stderr)
     return 0
 
 
@@ -529,7 +535,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sphflow: error: {err}", file=sys.stderr)
         return 2
     except DivergenceError as err:
-        print(f"sphflow: the run diverged and stopped; what was written so far is kept in {_run_dir(args)}.\n  {err}", file=sys.stderr)
+        print(f"sphflow: the run diverged and stopped ({err}); what was written so far is kept in {_run_dir(args)}", file=sys.stderr)
         return 3
     except OSError as err:
         where = f" {err.filename}" if err.filename else ""
