@@ -46,7 +46,7 @@ test: install-test
 # directory (never benches/results/), then a check of what it wrote. Seconds each;
 # peers.py and speed_accuracy.py run PySPH only where it is installed already.
 # criterion_summary.py runs the bench binaries (`cargo bench --no-run` builds them).
-BENCH_SCRIPTS := criterion_summary flux_interpolation peers scaling speed_accuracy sweep_overhead
+BENCH_SCRIPTS := criterion_summary flux_interpolation peers probe_overhead scaling speed_accuracy sweep_overhead
 BENCH_SMOKE = for script in $(BENCH_SCRIPTS); do $(PY) benches/$$script.py --smoke || exit 1; done
 
 bench-smoke: install-test

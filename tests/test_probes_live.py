@@ -108,8 +108,9 @@ def test_a_live_probe_reads_the_hydrostatic_pressure_on_the_wall_face(tmp_path):
 
 
 class _Interrupt:
-    """Stands for Ctrl-C: raises KeyboardInterrupt at its first sample after
-    ``at`` [s], before the probes after it in the list have sampled."""
+    """Stands for Ctrl-C between two steps: a live probe sampled at pauses
+    of the step loop that raises KeyboardInterrupt at its first sample
+    after ``at`` [s]."""
 
     rate = 500.0
 

@@ -369,6 +369,9 @@ def _run(args: argparse.Namespace) -> int:
 
     scene = case.builder(**case_options(args, case), **solver_options(args))
     asked = probes_from_options(args.probe, scene.config)
+    for probe in asked:
+        if f"{probe.name}.csv" in case.outputs or probe.name in ("flux", "final"):
+            raise ValueError(f"--probe: name={probe.name} would overwrite a file the run writes; give another name")
     prepare_run_dir(args.out, overwrite=args.overwrite)
     probes: list[Any] = list(case.probes(scene)) + asked
     if args.cv is not None or args.box is not None:
