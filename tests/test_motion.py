@@ -244,3 +244,18 @@ def test_a_turning_body_turns_its_wall_normals():
     expected = normals @ np.array([[c, -s], [s, c]]).T
     assert abs(angle) > 0.01
     assert np.abs(by_id - expected).max() <= 1e-15
+
+
+def test_a_run_with_a_python_motion_resumes_when_given_the_motion_again(tmp_path):
+    from sphflow.runner import resume, run
+
+    a, period = 0.02, 0.4
+    w = 2 * math.pi / period
+    shake = Prescribed(lambda t: ((a * math.sin(w * t), 0.0), (a * w * math.cos(w * t), 0.0)))
+    scene = tank()
+    scene.motions = [shake]
+    run(scene, tmp_path / "r", 0.1, n_frames=1, progress=False, picture=False)
+    with pytest.raises(ValueError, match="Prescribed Python function, which a checkpoint cannot hold"):
+        resume(tmp_path / "r", 0.2, progress=False, picture=False)
+    summary = resume(tmp_path / "r", 0.2, progress=False, picture=False, motions=[shake])
+    assert summary["status"] == "completed" and summary["t_end"] == 0.2

@@ -25,6 +25,7 @@ import numpy as np
 
 from ._version import __version__
 from .io import FrameSeries, write_json, write_state
+from .motion import Motion
 from .render import final_picture
 from .scenarios.scene import Scene
 from .simulation import DivergenceError, Simulation
@@ -176,14 +177,17 @@ def run(
 
 
 def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads: Optional[int] = None, progress: bool = True,
-           picture: bool = True) -> dict[str, Any]:
+           picture: bool = True, motions: Optional[list[Motion]] = None) -> dict[str, Any]:
     """Continue the run in ``run_dir`` from its checkpoint to ``t_end`` [s]
     (default: the time it was asked to reach). The steps are those the run
     would have taken had it never stopped, bit for bit, on any thread
     count. Frames after the checkpoint are replaced. The probes listed in
     summary.json's ``probes`` go on: their records are kept up to the
     checkpoint's time and continued, sample for sample as had the run never
-    stopped; other probes (the front, a control volume) are not resumed."""
+    stopped; other probes (the front, a control volume) are not resumed.
+    ``motions``: the wall bodies' motions again, needed where one is a
+    :class:`~sphflow.motion.Prescribed` Python function (a checkpoint keeps
+    the analytic ones; see docs/motion.md)."""
     out = Path(run_dir)
     path = out / CHECKPOINT_NAME
     if not path.is_file():
@@ -201,7 +205,7 @@ def resume(run_dir: os.PathLike | str, t_end: Optional[float] = None, *, threads
         info["earlier_entries"] = {key: value for key, value in old.items() if key not in SUMMARY_KEYS and key not in live}
     except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"{summary_path}: cannot read the run's summary ({type(err).__name__}: {err})") from None
-    sim = Simulation.load(path, threads=threads)
+    sim = Simulation.load(path, threads=threads, motions=motions)
     if info["earlier_entries"]:
         info["warnings"] = info["warnings"] + [probes_not_resumed(info["earlier_entries"], sim.time)]
     target = float(old.get("t_end_requested", plan["t_end"])) if t_end is None else t_end
