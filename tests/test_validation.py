@@ -9,8 +9,15 @@ import pytest
 from sphflow.validation import CASES, run_all, write_report
 
 
+def _group(name):
+    # The Taylor-Green group runs as a sweep (a LocalCluster of worker
+    # processes, as `sphflow validate` does): their start costs about 10 s more
+    # than the runs themselves on a loaded 2-core machine.
+    return pytest.param(name, marks=pytest.mark.timeout(120)) if name == "taylor_green" else name
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("group", list(CASES))
+@pytest.mark.parametrize("group", [_group(name) for name in CASES])
 def test_validation_case(group, tmp_path):
     results = CASES[group](tmp_path, True)
     assert results, "a case group must produce rows"
