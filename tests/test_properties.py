@@ -223,6 +223,8 @@ def test_step_takes_a_whole_number_or_names_n(n):
 def test_advance_to_takes_a_time_and_a_count_or_names_them(t_end, max_steps):
     sim = Simulation(**block(), config=config())
     sim.step(1)
+    # Unbounded, a valid huge t_end would be a (legitimately) long run.
+    max_steps = MAX_STEPS if max_steps is None else max_steps
     try:
         sim.advance_to(t_end, max_steps=max_steps)
     except (ValueError, TypeError) as err:
