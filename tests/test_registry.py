@@ -26,6 +26,7 @@ TINY = {
     "taylor-green": ["--n", "12"],
     "dam-break": ["--dx", "0.1"],
     "dam-break-obstacle": ["--dx", "0.02"],
+    "sloshing": ["--dx", "0.02"],
     "spheric-test2": ["--dx", "0.08"],
     "mesh-obstacle": ["--dx", "0.05"],
 }
@@ -47,7 +48,7 @@ def run_subparser(name):
 
 def test_the_registry_holds_the_cases():
     assert set(REGISTRY) == {"dam-break", "still-tank", "free-fall", "poiseuille", "couette", "taylor-green", "dam-break-obstacle",
-                             "spheric-test2", "mesh-obstacle"}
+                             "sloshing", "spheric-test2", "mesh-obstacle"}
     assert set(TINY) == set(REGISTRY), "give every case a tiny resolution here"
 
 

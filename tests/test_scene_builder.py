@@ -178,7 +178,7 @@ def test_velocity_field_of_position():
 
 def test_builder_matches_the_still_tank_builder():
     """The builder's tank and column give the built-in still tank's particles,
-    densities, masses, c0 and domain exactly."""
+    densities, masses, wall normals, c0 and domain exactly, and its run."""
     from sphflow.scenarios import still_tank
 
     ref = still_tank(dx=0.02, length=1.0, depth=0.5)
@@ -195,6 +195,12 @@ def test_builder_matches_the_still_tank_builder():
         np.testing.assert_array_equal(mine, theirs)
     assert scene.config.c0 == ref.config.c0
     assert np.allclose(scene.config.domain_lo, ref.config.domain_lo) and np.allclose(scene.config.domain_hi, ref.config.domain_hi)
+    # In the same order too, so the runs are the same bit for bit (its walls a fixed body here).
+    mine, theirs = scene.simulation(), ref.simulation()
+    mine.step(200)
+    theirs.step(200)
+    np.testing.assert_array_equal(mine.positions(), theirs.positions())
+    np.testing.assert_array_equal(mine.densities(), theirs.densities())
 
 
 @pytest.mark.slow
@@ -267,18 +273,4 @@ def test_settings_without_physical_sense():
     b = SceneBuilder(dim=2, dx=0.01, gravity=[0.0, 0.0])
     b.fluid(Box([0.0, 0.0], [0.5, 0.5]))
     with pytest.raises(ValueError, match="c0: there is neither gravity"):
-        b.build()
-
-
-def test_moving_walls_wait_for_the_core():
-    import dataclasses
-
-    from sphflow.scenarios.scene import Scene
-
-    if "motions" in {f.name for f in dataclasses.fields(Scene)}:
-        pytest.skip("the core moves walls: tests/test_motion.py covers it")
-    b = SceneBuilder(dim=2, dx=0.01)
-    b.tank([0.0, 0.0], [0.5, 0.5], motion=object())
-    b.fluid(Box([0.0, 0.0], [0.5, 0.2]))
-    with pytest.raises(ValueError, match="moving walls are not available"):
         b.build()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from sphflow import WALL as WALL_KIND
 from sphflow.cli import main
 from sphflow.scenarios import REGISTRY
 from sphflow.scenes.scene_file import load_scene_file
@@ -16,7 +17,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SCENE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
 #: Examples that describe a registry case's scene.
-TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "spheric_test2.toml": "spheric-test2", "mesh_obstacle.toml": "mesh-obstacle"}
+TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "sloshing.toml": "sloshing", "spheric_test2.toml": "spheric-test2", "mesh_obstacle.toml": "mesh-obstacle"}
 
 
 def test_there_are_examples():
@@ -91,8 +92,10 @@ def write(tmp_path, text, name="bad.toml"):
      r"\[\[fluid\]\] #1 needs exactly one shape key.*found box, circle"),
     (("max = [0.3, 0.2] }", "max = [0.7, 0.2] }"), ValueError, r"bad.toml: fluid 1 .* overlaps wall 1 .* wall layers"),
     (("[[wall]]", '[[probe]]\ntype = "pressure"\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\]: live probes .* not available"),
-    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01, period = 1.0 } }"), ValueError,
-     r"\[\[wall\]\] #1 motion = .*moving walls are not available"),
+    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { wobble = { axis = 0 } }"), ValueError,
+     r"\[\[wall\]\] #1 motion = .*unknown motion 'wobble'; expected one of fixed, translation, sine, rotation"),
+    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01 } }"), ValueError,
+     r"\[\[wall\]\] #1 motion = .*period"),
     (("[[wall]]", "[output]\nframes = 10\nframe_dt = 0.1\n[[wall]]"), ValueError, r"frames and frame_dt exclude each other"),
     (("[[wall]]", "[outptu]\n[[wall]]"), ValueError, r"bad.toml: the file outptu = \{\}: unknown key"),
 ])
@@ -136,6 +139,20 @@ def test_cli_reports_a_bad_file_in_one_line(tmp_path, capsys):
     assert err.count("\n") == 0 and "dxx = 0.01: unknown key" in err
     assert main(["run", str(tmp_path / "missing.toml")]) == 2
     assert "scene file not found" in capsys.readouterr().err
+
+
+def test_shaken_tank_follows_its_table():
+    """The sloshing example's tank moves as x0 + A sin(2 pi t / T) along x, to round-off."""
+    spec = load_scene_file(EXAMPLES / "sloshing.toml")
+    scene = spec.scene()
+    sim = scene.simulation()
+    sim.advance_to(0.1)
+    walls = scene.kinds == WALL_KIND
+    expected = scene.positions[walls].copy()
+    expected[:, 0] += 0.01 * np.sin(2 * np.pi * sim.time / 1.3)
+    np.testing.assert_allclose(sim.positions()[walls], expected, rtol=0, atol=1e-12)
+    # The domain holds the tank wherever the table takes it.
+    assert scene.config.domain_lo[0] < scene.positions[:, 0].min() - 0.01
 
 
 @pytest.mark.slow

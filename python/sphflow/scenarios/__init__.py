@@ -5,12 +5,13 @@ report (``sphflow validate``) are derived from. See :mod:`.case` for what an
 entry holds and how a builder declares its parameters."""
 
 from . import channel, dam_break as _dam_break, free_fall as _free_fall, still_tank as _still_tank, taylor_green as _taylor_green
-from . import dam_break_obstacle as _dam_break_obstacle, mesh_obstacle as _mesh_obstacle, spheric_test2 as _spheric_test2
+from . import dam_break_obstacle as _dam_break_obstacle, mesh_obstacle as _mesh_obstacle, sloshing as _sloshing, spheric_test2 as _spheric_test2
 from .case import Case, Parameter, ValidationGroup
 from .channel import couette, poiseuille
 from .dam_break import dam_break
 from .dam_break_obstacle import dam_break_obstacle
 from .mesh_obstacle import mesh_obstacle
+from .sloshing import sloshing
 from .spheric_test2 import spheric_test2
 from .free_fall import free_fall
 from .scene import Scene
@@ -22,7 +23,7 @@ from .taylor_green import taylor_green
 REGISTRY: dict[str, Case] = {
     case.name: case
     for case in (_still_tank.CASE, _free_fall.CASE, channel.POISEUILLE, channel.COUETTE, _taylor_green.CASE, _dam_break.CASE,
-                 _dam_break_obstacle.CASE, _spheric_test2.CASE, _mesh_obstacle.CASE)
+                 _dam_break_obstacle.CASE, _sloshing.CASE, _spheric_test2.CASE, _mesh_obstacle.CASE)
 }
 
 #: The builders by case name.
@@ -30,4 +31,4 @@ BUILDERS = {name: case.builder for name, case in REGISTRY.items()}
 
 __all__ = ["Case", "Parameter", "REGISTRY", "BUILDERS", "Scene", "ValidationGroup", "dam_break", "still_tank", "free_fall",
            "poiseuille", "couette", "taylor_green",
-           "dam_break_obstacle", "spheric_test2", "mesh_obstacle"]
+           "dam_break_obstacle", "sloshing", "spheric_test2", "mesh_obstacle"]

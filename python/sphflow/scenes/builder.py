@@ -18,7 +18,6 @@ large before it allocates anything (sphflow.scenes.estimate).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -347,19 +346,8 @@ class SceneBuilder:
 
 def make_scene(name: str, positions, velocities, masses, densities, kinds, config, params, *, wall_normals, bodies,
                motions) -> Scene:
-    """A Scene with its wall normals, bodies and motions: as fields where
-    Scene has them, else as attributes (until the core takes them)."""
-    fields = {f.name for f in dataclasses.fields(Scene)}
-    if "motions" in fields:
-        from ..motion import Fixed  # type: ignore[import-not-found,unused-ignore]
+    """A Scene with its wall normals, bodies and motions (Fixed() for a fixed body)."""
+    from ..motion import Fixed
 
-        motions = [Fixed() if m is None else m for m in motions]
-    elif any(m is not None for m in motions):
-        raise ValueError("motion: moving walls are not available in this version of the core yet; leave the walls fixed")
-    extra = {"wall_normals": wall_normals, "bodies": bodies, "motions": motions}
-    scene = Scene(name, positions, velocities, masses, densities, kinds, config, params,
-                  **{k: v for k, v in extra.items() if k in fields})
-    for key, value in extra.items():
-        if key not in fields:
-            setattr(scene, key, value)
-    return scene
+    return Scene(name, positions, velocities, masses, densities, kinds, config, params, wall_normals=wall_normals, bodies=bodies,
+                 motions=[Fixed() if m is None else m for m in motions])
