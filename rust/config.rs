@@ -5,6 +5,7 @@ use nalgebra::SVector;
 
 use crate::error::SimError;
 use crate::kernel::{KernelKind, SUPPORT_PER_H};
+use crate::outside::OutsidePolicy;
 use crate::setting::{Named, Range};
 use crate::settings;
 
@@ -119,7 +120,7 @@ settings! {
         h: f64, unit "m", Range::Positive, Scene;
         /// Speed of sound at rest c0; at least 10 times the largest flow speed.
         c0: f64, unit "m/s", Range::Positive, Scene;
-        /// Lower corner of the domain box; a particle leaving it stops the run (on non-periodic axes).
+        /// Lower corner of the domain box; a fluid particle leaving it (on non-periodic axes) is taken out of the run or stops it (see outside).
         domain_lo: SVector<f64, D>, unit "m", Range::Any, Scene;
         /// Upper corner of the domain box; periodic axes have period hi - lo.
         domain_hi: SVector<f64, D>, unit "m", Range::Any, Scene;
@@ -165,6 +166,8 @@ settings! {
         fixed_dt: Option<f64> = None, unit "s", Range::Positive, Model;
         /// Allowed range of rho/rho0 (min, max); a fluid particle outside it stops the run.
         density_window: (f64, f64) = (0.7, 1.3), unit "-", Range::Positive, Model;
+        /// A fluid particle that leaves the domain: taken out of the computation and counted (remove), or the run stops (stop).
+        outside: OutsidePolicy = OutsidePolicy::Remove, unit "-", Range::Any, Model;
         /// Worker threads (unset: all cores). Results do not depend on it.
         threads: Option<usize> = None, unit "-", Range::AtLeast(1.0), Run;
     }
@@ -188,9 +191,51 @@ impl<const D: usize> Config<D> {
         if !(min < 1.0 && max > 1.0) {
             return Err(SimError::invalid("density_window", &format!("need 0 < min < 1 < max, got ({min}, {max})")));
         }
+        if self.h < self.spacing {
+            return Err(SimError::invalid(
+                "h",
+                &format!(
+                    "{} m is less than the particle spacing {} m (h/dx = {:.3}); the kernel then reaches too few neighbours: use h/dx >= 1 (1.2 to 2 is usual)",
+                    self.h,
+                    self.spacing,
+                    self.h / self.spacing
+                ),
+            ));
+        }
+        let courant = self.delta * self.cfl;
+        if self.diffusion != DensityDiffusion::None && courant > MAX_DELTA_CFL {
+            return Err(SimError::invalid(
+                "delta",
+                &format!(
+                    "{} with cfl = {} makes delta x cfl = {courant:.3}, above {MAX_DELTA_CFL}: the explicit density diffusion is unstable there; use delta <= {:.3} (0.1 is usual)",
+                    self.delta,
+                    self.cfl,
+                    MAX_DELTA_CFL / self.cfl
+                ),
+            ));
+        }
+        if let Some(threads) = self.threads {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            if threads > cores {
+                return Err(SimError::invalid(
+                    "threads",
+                    &format!(
+                        "{threads} is more than the {cores} cores of this machine; give at most {cores}, or leave it unset for all of them"
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
+
+/// The largest delta x cfl of a stable density diffusion. The term's
+/// diffusivity is of order delta h c0 and the acoustic step cfl h / c0, so
+/// its explicit update is stable below a fixed delta x cfl. Measured: a
+/// still tank and a dam break diverge within 200 steps from delta x cfl =
+/// 0.18 (Wendland C2 at h/dx = 1.2, 1.5 and 2, 2D and 3D; the cubic spline
+/// from 0.2) and run at 0.15 (docs/tests.md).
+pub const MAX_DELTA_CFL: f64 = 0.15;
 
 #[cfg(test)]
 mod tests {
@@ -266,6 +311,30 @@ mod tests {
             let err = c.validate().unwrap_err().to_string();
             assert!(err.starts_with(&format!("{}: must be", spec.name)), "{}: {err}", spec.name);
         }
+    }
+
+    /// The settings that make no sense together are refused, naming one of them.
+    #[test]
+    fn settings_are_checked_together() {
+        let refused = |adjust: &dyn Fn(&mut Config<2>), start: &str| {
+            let mut c = config();
+            adjust(&mut c);
+            let err = c.validate().unwrap_err().to_string();
+            assert!(err.starts_with(start), "{err}");
+        };
+        refused(&|c| c.h = 0.5 * c.spacing, "h: 0.005 m is less than the particle spacing 0.01 m (h/dx = 0.500)");
+        refused(&|c| c.delta = 100.0, "delta: 100 with cfl = 0.3 makes delta x cfl = 30.000, above 0.15");
+        refused(&|c| c.threads = Some(1 << 20), "threads: 1048576 is more than the");
+        let mut c = config();
+        c.delta = 100.0;
+        c.diffusion = DensityDiffusion::None;
+        c.validate().unwrap();
+        c.delta = 0.5;
+        c.cfl = 0.3;
+        c.diffusion = DensityDiffusion::Molteni;
+        c.validate().unwrap();
+        c.h = c.spacing;
+        c.validate().unwrap();
     }
 
     #[test]

@@ -7,14 +7,17 @@ use rayon::prelude::*;
 
 use crate::config::{Config, DensityMethod, WallModel};
 use crate::divergence::{self, Bounds, Limits, StepStats};
-use crate::error::SimError;
+use crate::error::{DivergenceReason, SimError};
 use crate::forces::{ForceModel, Isa, Neighbor};
 use crate::integrate;
 use crate::mdbc;
+use crate::memory;
 use crate::motion::{Bodies, BodyState, Motion};
 use crate::neighbors::CellGrid;
+use crate::outside::{self, Exits, OutsidePolicy};
 use crate::pair_list::PairList;
 use crate::particles::{Kind, Particles, ReorderScratch};
+use crate::probe_sums::{point_sums, PointSums, Recorder};
 use crate::profile::{Lap, PhaseSeconds};
 use crate::stripes::StripePlan;
 use crate::summation::density_summation;
@@ -68,16 +71,8 @@ pub struct Checkpoint<const D: usize> {
     pub stats: RunStats,
     /// The wall bodies' particles and poses (empty without bodies).
     pub bodies: BodyState<D>,
-}
-
-/// What a scene says about its walls beyond the particle arrays.
-#[derive(Default)]
-pub struct WallSetup<const D: usize> {
-    /// For each wall particle the vector to the nearest point of the wall
-    /// surface [m] (fluid rows are ignored); `wall_model = mdbc` needs them.
-    pub normals: Option<Vec<SVector<f64, D>>>,
-    /// The body of each particle (-1: none) and one motion per body.
-    pub bodies: Option<(Vec<i32>, Vec<Motion<D>>)>,
+    /// The particles taken out of the run (ids not in `particles`).
+    pub exits: Exits<D>,
 }
 
 pub struct Simulation<const D: usize> {
@@ -100,6 +95,8 @@ pub struct Simulation<const D: usize> {
     wall_speed: f64,
     /// Wall bodies with prescribed motion.
     bodies: Bodies<D>,
+    /// Fluid particles that left the domain, out of the computation.
+    exits: Exits<D>,
     /// Derivatives at the current state: acceleration [m/s^2], density rate [kg/m^3/s].
     acc: Vec<SVector<f64, D>>,
     drho: Vec<f64>,
@@ -111,10 +108,14 @@ pub struct Simulation<const D: usize> {
     /// The velocity the laminar term sees, where it differs from vel_pred (no-slip walls).
     viscous_velocities: Vec<SVector<f64, D>>,
     shift: Vec<SVector<f64, D>>,
+    /// Fluid particles before each row of the sorted order (mDBC's dry-range skip).
+    fluid_before: Vec<u32>,
     order: Vec<u32>,
     scratch: ReorderScratch,
     /// The worker threads (out of the struct while a call runs in them).
     pool: Option<rayon::ThreadPool>,
+    /// The live probes' point sets, sampled at step ends (not in checkpoints).
+    recorders: Vec<Recorder<D>>,
     last: StepStats,
     stats: RunStats,
 }
@@ -130,13 +131,28 @@ impl<const D: usize> Simulation<D> {
         rho: Vec<f64>,
         kind: Vec<Kind>,
     ) -> Result<Simulation<D>, SimError> {
-        Simulation::with_walls(config, pos, vel, mass, rho, kind, WallSetup::default())
+        Simulation::with_walls(config, pos, vel, mass, rho, kind, None, None)
     }
 
-    /// `new` with what a scene says about its walls beyond the particle
-    /// arrays: their normals (mDBC) and their bodies and motions. Body
+    /// `new` with the wall normals: for each wall particle the vector to the
+    /// nearest point of the wall surface [m] (fluid rows are ignored).
+    pub fn with_normals(
+        config: Config<D>,
+        pos: Vec<SVector<f64, D>>,
+        vel: Vec<SVector<f64, D>>,
+        mass: Vec<f64>,
+        rho: Vec<f64>,
+        kind: Vec<Kind>,
+        normals: Option<Vec<SVector<f64, D>>>,
+    ) -> Result<Simulation<D>, SimError> {
+        Simulation::with_walls(config, pos, vel, mass, rho, kind, normals, None)
+    }
+
+    /// `new` with the wall normals (see `with_normals`) and wall bodies: the
+    /// body of each particle (-1: none) and one motion per body. Body
     /// particles take their positions and velocities from their motion at
-    /// t = 0; walls without a body keep their velocity.
+    /// t = 0 (and a turning body turns its normals); walls without a body
+    /// keep their velocity.
     #[allow(clippy::too_many_arguments)]
     pub fn with_walls(
         config: Config<D>,
@@ -145,7 +161,8 @@ impl<const D: usize> Simulation<D> {
         mass: Vec<f64>,
         rho: Vec<f64>,
         kind: Vec<Kind>,
-        walls: WallSetup<D>,
+        normals: Option<Vec<SVector<f64, D>>>,
+        bodies: Option<(Vec<i32>, Vec<Motion<D>>)>,
     ) -> Result<Simulation<D>, SimError> {
         config.validate()?;
         let n = pos.len();
@@ -155,6 +172,7 @@ impl<const D: usize> Simulation<D> {
         if n > u32::MAX as usize {
             return Err(SimError::invalid("positions", "too many particles (at most 2^32 - 1)"));
         }
+        memory::check_fits(n, D, config.h / config.spacing, memory::available_memory())?;
         for (name, len) in [("velocities", vel.len()), ("masses", mass.len()), ("densities", rho.len()), ("kinds", kind.len())] {
             if len != n {
                 return Err(SimError::invalid(name, &format!("has {len} rows, positions has {n}")));
@@ -163,7 +181,6 @@ impl<const D: usize> Simulation<D> {
         if !kind.contains(&Kind::Fluid) {
             return Err(SimError::invalid("kinds", "no fluid particle"));
         }
-        let WallSetup { normals, bodies } = walls;
         let normal = match normals {
             None => vec![SVector::zeros(); n],
             Some(normals) => {
@@ -180,13 +197,14 @@ impl<const D: usize> Simulation<D> {
         check_positive("masses", &mass)?;
         check_positive("densities", &rho)?;
         let id: Vec<u32> = (0..n as u32).collect();
+        let mut normal = normal;
         let (bodies, vel_pred) = match bodies {
             None => (Bodies::none(), vel.clone()),
             Some((body_of, motions)) => {
                 let mut bodies = Bodies::new(body_of, motions, pos.clone(), &kind)?;
                 // Called here, not in the pool: a Python motion needs the GIL this thread holds.
                 let mut vel_pred = vel.clone();
-                bodies.move_to(0.0, &mut pos, &mut vel, &mut vel_pred, &id)?;
+                bodies.move_to(0.0, &mut pos, &mut vel, &mut vel_pred, &mut normal, &id)?;
                 (bodies, vel_pred)
             }
         };
@@ -230,6 +248,7 @@ impl<const D: usize> Simulation<D> {
             last: StepStats::default(),
             stats,
             bodies: BodyState::default(),
+            exits: Exits::default(),
         };
         let mut sim = Simulation::assemble(config, state, bodies)?;
         sim.in_pool(|s| {
@@ -274,7 +293,7 @@ impl<const D: usize> Simulation<D> {
             .num_threads(config.threads.unwrap_or(0))
             .build()
             .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
-        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _ } = state;
+        let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _, exits } = state;
         Ok(Simulation {
             config,
             model,
@@ -287,6 +306,7 @@ impl<const D: usize> Simulation<D> {
             sorted_pos,
             wall_speed,
             bodies,
+            exits,
             acc,
             drho,
             vel_pred,
@@ -294,9 +314,11 @@ impl<const D: usize> Simulation<D> {
             records: vec![Neighbor::default(); n],
             viscous_velocities: Vec::new(),
             shift: Vec::new(),
+            fluid_before: Vec::new(),
             order: Vec::with_capacity(n),
             scratch: ReorderScratch::default(),
             pool: Some(pool),
+            recorders: Vec::new(),
             last,
             stats,
         })
@@ -316,6 +338,7 @@ impl<const D: usize> Simulation<D> {
             last: self.last,
             stats: self.stats,
             bodies: self.bodies.state.clone(),
+            exits: self.exits.clone(),
         }
     }
 
@@ -353,10 +376,17 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("{name} has {len} rows, pos has {n}")));
             }
         }
-        let mut seen = vec![false; n];
-        for &i in &p.id {
-            if (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true) {
-                return Err(SimError::invalid("checkpoint", &format!("id is not a permutation of 0..{n}")));
+        if !state.exits.is_consistent() {
+            return Err(SimError::invalid("checkpoint", "the arrays of the particles taken out differ in length"));
+        }
+        let n_total = n + state.exits.len();
+        let mut seen = vec![false; n_total];
+        for &i in p.id.iter().chain(&state.exits.id) {
+            if (i as usize) >= n_total || std::mem::replace(&mut seen[i as usize], true) {
+                return Err(SimError::invalid(
+                    "checkpoint",
+                    &format!("the ids (live and taken out) are not a permutation of 0..{n_total}"),
+                ));
             }
         }
         if p.normal.len() != n {
@@ -371,7 +401,8 @@ impl<const D: usize> Simulation<D> {
                 return Err(SimError::invalid("checkpoint", &format!("sorted_pos row {i} lies outside the domain of the settings")));
             }
         }
-        let mut kind_by_id = vec![Kind::Fluid; p.id.len()];
+        // Particles taken out were fluid.
+        let mut kind_by_id = vec![Kind::Fluid; n_total];
         for (row, &i) in p.id.iter().enumerate() {
             kind_by_id[i as usize] = p.kind[row];
         }
@@ -385,6 +416,9 @@ impl<const D: usize> Simulation<D> {
             let p = &s.particles;
             s.stripes.build(&s.grid, &p.kind);
             s.pairs.build(&s.grid, &s.stripes, &s.sorted_pos, &p.kind, s.reach);
+            if s.model.mdbc {
+                mdbc::fluid_prefix(&p.kind, &mut s.fluid_before);
+            }
             true
         });
         if !identity {
@@ -431,6 +465,9 @@ impl<const D: usize> Simulation<D> {
         self.stripes.build(&self.grid, &p.kind);
         self.pairs.build(&self.grid, &self.stripes, &p.pos, &p.kind, self.reach);
         self.sorted_pos.clone_from(&p.pos);
+        if self.model.mdbc {
+            mdbc::fluid_prefix(&p.kind, &mut self.fluid_before);
+        }
         self.moved = 0.0;
         self.stats.n_neighbor_builds += 1;
     }
@@ -499,7 +536,8 @@ impl<const D: usize> Simulation<D> {
         if self.model.mdbc {
             let (kernel, rho0) = (&self.model.kernel, self.config.rho0);
             let (rho, vel) = (&mut self.rho_pred, &mut self.vel_pred);
-            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, rho0, rho, vel);
+            let before = &self.fluid_before;
+            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, before, rho0, rho, vel);
         }
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
         self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &p.vel, &self.records, &mut self.viscous_velocities);
@@ -528,6 +566,32 @@ impl<const D: usize> Simulation<D> {
         let artificial = self.config.alpha * self.config.h * self.config.c0 / (2.0 * (D as f64 + 2.0));
         let viscosity = artificial + self.config.viscosity;
         integrate::TimeStepRule { h: self.config.h, cfl: self.config.cfl, force_factor: self.config.force_factor, viscosity }
+    }
+
+    /// A step of `dt` [s] must advance the time as far as `target` [s]: one
+    /// below the floating-point resolution of the time there (a zero step
+    /// among them) would leave the time unchanged, and a loop to `target`
+    /// would never end.
+    fn check_dt(&self, dt: f64, target: f64) -> Result<(), SimError> {
+        if dt > 0.0 && target + dt > target {
+            return Ok(());
+        }
+        let why =
+            format!("{dt:.3e} s is below the floating-point resolution of the time at {target:.3e} s, so the run could never get there");
+        Err(match self.config.fixed_dt {
+            Some(_) => SimError::invalid("fixed_dt", &why),
+            None => {
+                let c_max = self.model.eos.sound_speed(self.last.rho_max.max(self.config.rho0));
+                let l = &self.last;
+                SimError::invalid(
+                    "time step",
+                    &format!(
+                        "the adaptive step {why} (h = {:.3e} m, sound speed {c_max:.3e} m/s, fluid speed {:.3e} m/s, acceleration {:.3e} m/s^2; check h, c0, gamma and the velocities)",
+                        self.config.h, l.v_max, l.a_max
+                    ),
+                )
+            }
+        })
     }
 
     /// Take one step of length dt [s].
@@ -561,16 +625,28 @@ impl<const D: usize> Simulation<D> {
         );
         // The bodies where the force evaluation sees them: at the end of the step.
         let p = &mut self.particles;
-        let body_moved = self.bodies.move_to(time, &mut p.pos, &mut p.vel, &mut self.vel_pred, &p.id)?;
+        let body_moved = self.bodies.move_to(time, &mut p.pos, &mut p.vel, &mut self.vel_pred, &mut p.normal, &p.id)?;
         if !self.bodies.is_empty() {
             integrate::wrap_periodic(&mut p.pos, &self.config.domain_lo, &self.config.domain_hi, &self.config.periodic);
         }
-        // Stop before sorting a particle outside the grid into a border cell.
-        divergence::verdict(&self.particles, &bounds, drifted, step, time)?;
+        // Stop (or take out the fluid that left) before sorting a particle
+        // outside the grid into a border cell.
+        let mut taken_out = 0;
+        match divergence::verdict(&self.particles, &bounds, drifted, step, time) {
+            Err(SimError::Diverged(d)) if d.reason == DivergenceReason::LeftDomain && self.config.outside == OutsidePolicy::Remove => {
+                taken_out = self.take_out_leavers(time);
+                // Whatever else is wrong (a wall outside, a density out of its window) still stops the run.
+                divergence::check(&self.particles, &self.acc, &bounds, step, time)?;
+            }
+            other => {
+                other?;
+            }
+        }
         clock.charge(&mut self.stats.phases.begin);
         // The drift speed |v + dt/2 a| of a fluid particle is at most v_max + dt/2 a_max.
         self.moved += (dt * (self.last.v_max + 0.5 * dt * self.last.a_max).max(self.wall_speed)).max(body_moved);
-        if self.skin_used_up() {
+        // Taking particles out renumbers the rows: the lists are rebuilt.
+        if taken_out > 0 || self.skin_used_up() {
             self.sort_by_cell();
             clock.charge(&mut self.stats.phases.neighbors);
         }
@@ -604,6 +680,50 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// Take the fluid particles outside the domain out of the computation,
+    /// leaving at `time`; returns how many.
+    fn take_out_leavers(&mut self, time: f64) -> usize {
+        let (lo, hi, periodic) = (self.config.domain_lo, self.config.domain_hi, self.config.periodic);
+        let out: Vec<bool> = self.particles.pos.par_iter().map(|x| outside::is_outside(x, &lo, &hi, &periodic)).collect();
+        let count = outside::take_out(
+            &mut self.particles,
+            &out,
+            &mut [&mut self.vel_pred, &mut self.acc, &mut self.sorted_pos],
+            &mut [&mut self.rho_pred, &mut self.drho],
+            &mut self.exits,
+            time,
+        );
+        self.records.truncate(self.particles.len());
+        count
+    }
+
+    /// The particles taken out of the run, in the order they left.
+    pub fn exits(&self) -> &Exits<D> {
+        &self.exits
+    }
+
+    /// Every particle the run started with, live or taken out.
+    pub fn n_total(&self) -> usize {
+        self.particles.len() + self.exits.len()
+    }
+
+    /// Where each particle is, by id: `Ok(row)` of `particles()`, or `Err(k)` of `exits()`.
+    pub fn slots_by_id(&self) -> Vec<Result<usize, usize>> {
+        let mut slots = vec![Err(usize::MAX); self.n_total()];
+        for (row, &i) in self.particles.id.iter().enumerate() {
+            slots[i as usize] = Ok(row);
+        }
+        for (k, &i) in self.exits.id.iter().enumerate() {
+            slots[i as usize] = Err(k);
+        }
+        slots
+    }
+
+    /// The pressure [Pa] of the equation of state at density rho [kg/m^3].
+    pub fn pressure_at(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
+    }
+
     /// Particle shifting after the step, with the records of this step's force pass.
     fn shift_particles(&mut self, dt: f64) {
         let diffusivity = self.config.shifting * self.config.h * self.last.v_max * dt;
@@ -626,7 +746,9 @@ impl<const D: usize> Simulation<D> {
         let result = self.in_pool(|s| {
             for k in 0..n {
                 let dt = s.next_dt();
+                s.check_dt(dt, s.stats.time)?;
                 s.step_by(dt)?;
+                s.record_due();
                 if k + 1 < n && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
@@ -647,8 +769,26 @@ impl<const D: usize> Simulation<D> {
     /// (then `SimError::Interrupted`, at a step boundary). The steps are
     /// those of an uninterrupted call: the caller may call again to go on.
     pub fn advance_to_or_stop(&mut self, t_end: f64, max_steps: Option<u64>, stop: &(dyn Fn() -> bool + Sync)) -> Result<(), SimError> {
+        self.advance_toward(t_end, t_end, max_steps, stop)
+    }
+
+    /// `advance_to_or_stop(t_end, ..)`, pausing after the first step that
+    /// ends at or after `pause_at` [s]: the steps are those of the call
+    /// without a pause (each dt depends on the state and t_end only), so a
+    /// caller that samples the state at its pauses and calls again leaves
+    /// the trajectory bit for bit unchanged.
+    pub fn advance_toward(
+        &mut self,
+        t_end: f64,
+        pause_at: f64,
+        max_steps: Option<u64>,
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Result<(), SimError> {
         if !t_end.is_finite() {
             return Err(SimError::invalid("t_end", &format!("must be finite, got {t_end}")));
+        }
+        if pause_at.is_nan() {
+            return Err(SimError::invalid("pause_at", "must be a time, got NaN"));
         }
         if t_end < self.stats.time {
             return Err(SimError::invalid("t_end", &format!("{t_end} s is earlier than the simulated time {} s", self.stats.time)));
@@ -656,8 +796,9 @@ impl<const D: usize> Simulation<D> {
         let start = Instant::now();
         let result = self.in_pool(|s| {
             let mut taken = 0u64;
-            while s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) {
+            while s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) {
                 let mut dt = s.next_dt();
+                s.check_dt(dt, t_end)?;
                 let remaining = t_end - s.stats.time;
                 // Avoid a sliver of a last step: split the remainder in two instead.
                 if remaining <= dt {
@@ -669,8 +810,9 @@ impl<const D: usize> Simulation<D> {
                 if t_end - s.stats.time <= 1e-12 * t_end.abs().max(1.0) {
                     s.stats.time = t_end;
                 }
+                s.record_due();
                 taken += 1;
-                if s.stats.time < t_end && max_steps.is_none_or(|m| taken < m) && stop() {
+                if s.stats.time < t_end && s.stats.time < pause_at && max_steps.is_none_or(|m| taken < m) && stop() {
                     return Err(SimError::Interrupted { step: s.stats.n_steps, time: s.stats.time });
                 }
             }
@@ -704,6 +846,99 @@ impl<const D: usize> Simulation<D> {
     /// Pressure of each particle in the current order [Pa].
     pub fn pressures(&self) -> Vec<f64> {
         self.particles.rho.iter().map(|&r| self.model.eos.pressure(r)).collect()
+    }
+
+    /// Pressure [Pa] of density `rho` [kg/m^3] by the run's equation of state.
+    pub fn pressure_of(&self, rho: f64) -> f64 {
+        self.model.eos.pressure(rho)
+    }
+
+    /// The particles within `radius` [m] (at most the kernel support) of
+    /// each of `points`, strictly: for each point, (row of the particle in
+    /// the current order, x_b - point at the nearest periodic image). Looks
+    /// only in the cells around each point (points outside the domain
+    /// included), so it costs the neighbours found, not N; should the
+    /// particles have moved too far since the last sort for the cells to be
+    /// exact (possible only just after shifting), it scans every particle.
+    #[allow(clippy::type_complexity)]
+    pub fn particles_near(&self, points: &[SVector<f64, D>], radius: f64) -> Result<Vec<Vec<(usize, SVector<f64, D>)>>, SimError> {
+        let support = self.model.kernel.support;
+        if !(radius.is_finite() && radius > 0.0 && radius <= support) {
+            return Err(SimError::invalid("radius", &format!("must be positive and at most the kernel support {support} m, got {radius}")));
+        }
+        check_finite_vectors("points", points)?;
+        let pos = &self.particles.pos;
+        let exact = radius + self.moved <= self.grid.min_cell_width();
+        Ok(points
+            .iter()
+            .map(|x| {
+                let mut found = Vec::new();
+                if exact {
+                    self.grid.for_each_particle_near(x, pos, radius, |b, r| found.push((b, *r)));
+                } else {
+                    let x = self.grid.wrapped(x);
+                    for (b, xb) in pos.iter().enumerate() {
+                        let r = self.grid.separation(xb, &x);
+                        if r.norm_squared() < radius * radius {
+                            found.push((b, r));
+                        }
+                    }
+                }
+                found
+            })
+            .collect())
+    }
+
+    /// The probes' kernel sums (`probe_sums`) at each of `points`, over the
+    /// particles within the kernel support (`particles_near`).
+    pub fn point_sums(&self, points: &[SVector<f64, D>]) -> Result<Vec<PointSums<D>>, SimError> {
+        let support = self.model.kernel.support;
+        let near = self.particles_near(points, support)?;
+        let eos = &self.model.eos;
+        Ok(near.iter().map(|near| point_sums(&self.model.kernel, self.config.h, near, &self.particles, |rho| eos.pressure(rho))).collect())
+    }
+
+    /// Sample `points` during the run at `rate` [Hz] (infinity: every step),
+    /// the last sample having been at `last` [s] (`Recorder`); its index.
+    pub fn add_recorder(&mut self, points: Vec<SVector<f64, D>>, rate: f64, last: f64) -> Result<usize, SimError> {
+        if rate.is_nan() || rate <= 0.0 {
+            return Err(SimError::invalid("rate", &format!("must be a positive rate in Hz (or infinity: every step), got {rate}")));
+        }
+        if !last.is_finite() {
+            return Err(SimError::invalid("last", &format!("must be a finite time, got {last}")));
+        }
+        check_finite_vectors("points", &points)?;
+        let mut recorder = Recorder::new(points, rate, last);
+        if recorder.is_due(self.stats.time) {
+            let sums = self.point_sums(&recorder.points)?;
+            recorder.record(self.stats.time, sums);
+        }
+        self.recorders.push(recorder);
+        Ok(self.recorders.len() - 1)
+    }
+
+    /// The samples recorder `index` took since the last call: (times, sums
+    /// of every point sample after sample).
+    pub fn take_records(&mut self, index: usize) -> Result<(Vec<f64>, Vec<PointSums<D>>), SimError> {
+        let n = self.recorders.len();
+        let r = self.recorders.get_mut(index).ok_or_else(|| SimError::invalid("index", &format!("no recorder {index} (there are {n})")))?;
+        Ok((std::mem::take(&mut r.times), std::mem::take(&mut r.sums)))
+    }
+
+    /// Let every recorder due at the current time take its sample.
+    fn record_due(&mut self) {
+        let t = self.stats.time;
+        if !self.recorders.iter().any(|r| r.is_due(t)) {
+            return;
+        }
+        let mut recorders = std::mem::take(&mut self.recorders);
+        for r in recorders.iter_mut().filter(|r| r.is_due(t)) {
+            // The points were checked finite when the recorder was added.
+            if let Ok(sums) = self.point_sums(&r.points) {
+                r.record(t, sums);
+            }
+        }
+        self.recorders = recorders;
     }
 
     /// One neighbour build alone: sort by cell, reorder, and build the pair
@@ -775,9 +1010,11 @@ fn check_normals<const D: usize>(config: &Config<D>, kind: &[Kind], normal: &[SV
 }
 
 fn check_finite_vectors<const D: usize>(name: &str, values: &[SVector<f64, D>]) -> Result<(), SimError> {
-    match values.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
+    // The magnitude too: finite components whose squares overflow make an
+    // infinite speed (and a zero time step) or distance.
+    match values.iter().position(|x| !(x.iter().all(|c| c.is_finite()) && x.norm_squared().is_finite())) {
         None => Ok(()),
-        Some(i) => Err(SimError::invalid(name, &format!("row {i} is not finite: {:?}", values[i].as_slice()))),
+        Some(i) => Err(SimError::invalid(name, &format!("row {i} is not finite or its magnitude overflows: {:?}", values[i].as_slice()))),
     }
 }
 
@@ -1038,6 +1275,114 @@ mod tests {
         state.sorted_pos.swap(0, last);
         let err = Simulation::restore(sim.config().clone(), state).err().unwrap();
         assert!(err.to_string().contains("cell order"), "{err}");
+    }
+
+    /// Pausing at sample times and going on takes the steps of one call.
+    #[test]
+    fn pauses_leave_the_steps_unchanged() {
+        let mut straight = stirred_layer();
+        straight.advance_to(0.02, None).unwrap();
+        let mut paused = stirred_layer();
+        let mut pauses = 0;
+        let mut next = 0.0;
+        while paused.stats().time < 0.02 {
+            next += 3.3e-4;
+            paused.advance_toward(0.02, next, None, &|| false).unwrap();
+            assert!(paused.stats().time >= next.min(0.02));
+            pauses += 1;
+        }
+        assert!(pauses > 10 && paused.stats().n_steps > pauses as u64 / 2);
+        assert_eq!(paused.stats().n_steps, straight.stats().n_steps);
+        assert_eq!(paused.particles().pos, straight.particles().pos);
+        assert_eq!(paused.particles().rho, straight.particles().rho);
+    }
+
+    /// A recorder samples the state the pauses would, and changes nothing.
+    #[test]
+    fn recorders_sample_at_step_ends_without_changing_the_run() {
+        let mut plain = stirred_layer();
+        plain.advance_to(0.01, None).unwrap();
+        plain.advance_to(0.02, None).unwrap();
+        let mut recorded = stirred_layer();
+        let points = vec![Vector2::new(0.3, 0.2), Vector2::new(0.1, 0.05)];
+        let every = recorded.add_recorder(points.clone(), f64::INFINITY, 0.0).unwrap();
+        let fast = recorded.add_recorder(points.clone(), 2000.0, 0.0).unwrap();
+        recorded.advance_to(0.01, None).unwrap();
+        recorded.advance_to(0.02, None).unwrap();
+        assert_eq!(recorded.particles().pos, plain.particles().pos);
+        let (times, sums) = recorded.take_records(every).unwrap();
+        assert_eq!(times.len() as u64, recorded.stats().n_steps);
+        assert_eq!(sums.len(), 2 * times.len());
+        let (fast_times, _) = recorded.take_records(fast).unwrap();
+        assert!(fast_times.len() > 20 && fast_times.len() < times.len());
+        assert!(recorded.take_records(every).unwrap().0.is_empty(), "taken once");
+        // The last sample is the state at the end.
+        let last = &sums[sums.len() - 2..];
+        assert_eq!(last, &recorded.point_sums(&points).unwrap()[..]);
+        assert!(recorded.add_recorder(points, 0.0, 0.0).is_err());
+        assert!(recorded.take_records(7).is_err());
+    }
+
+    /// The point query of a running simulation finds what brute force
+    /// finds, also between rebuilds and for points outside the domain.
+    #[test]
+    fn particles_near_points_match_brute_force_during_a_run() {
+        let mut sim = stirred_layer();
+        let support = sim.model.kernel.support;
+        let (lo, hi) = (sim.config.domain_lo, sim.config.domain_hi);
+        let points: Vec<Vector2<f64>> = (0..41)
+            .flat_map(|i| {
+                (0..11).map(move |j| {
+                    Vector2::new(
+                        lo[0] - 0.1 + (hi[0] - lo[0] + 0.2) * i as f64 / 40.0,
+                        lo[1] - 0.1 + (hi[1] - lo[1] + 0.2) * j as f64 / 10.0,
+                    )
+                })
+            })
+            .collect();
+        let mut checked_moved = false;
+        for _ in 0..30 {
+            sim.step(1).unwrap();
+            checked_moved |= sim.moved > 0.0;
+            for radius in [support, 0.5 * support] {
+                let found = sim.particles_near(&points, radius).unwrap();
+                for (x, near) in points.iter().zip(&found) {
+                    let mut rows: Vec<usize> = near.iter().map(|&(b, _)| b).collect();
+                    rows.sort_unstable();
+                    let expected: Vec<usize> =
+                        (0..sim.len()).filter(|&b| sim.grid.separation(&sim.particles().pos[b], x).norm() < radius).collect();
+                    assert_eq!(rows, expected);
+                    for &(b, r) in near {
+                        assert!((r - sim.grid.separation(&sim.particles().pos[b], x)).norm() < 1e-12);
+                    }
+                }
+            }
+        }
+        assert!(checked_moved, "queried between rebuilds");
+        assert!(sim.particles_near(&points, 1.01 * support).is_err());
+        assert!(sim.particles_near(&[Vector2::new(f64::NAN, 0.0)], support).is_err());
+    }
+
+    /// A step that cannot advance the time is refused at once: the loop to
+    /// the end time would never finish (a speed whose square overflows
+    /// gave a zero adaptive step; a fixed step below the resolution of the
+    /// time never gets there).
+    #[test]
+    fn a_step_that_cannot_advance_the_time_is_refused() {
+        let mut sim = stirred_layer_with(|c| c.fixed_dt = Some(1e-300));
+        let err = sim.advance_to(0.01, None).err().unwrap().to_string();
+        assert!(err.starts_with("fixed_dt: 1.000e-300 s is below the floating-point resolution of the time at 1.000e-2 s"), "{err}");
+        assert_eq!(sim.stats().n_steps, 0, "refused before the first step");
+        sim.step(2).unwrap();
+        assert_eq!(sim.stats().time, 2e-300, "a step from t = 0 advances it");
+        let mut pos = block(4, 0.1);
+        let mut vel = vec![Vector2::zeros(); pos.len()];
+        vel[5] = Vector2::new(1e300, 0.0);
+        pos.iter_mut().for_each(|x| x[1] += 0.5);
+        let n = pos.len();
+        let config = Config::new(0.1, 0.13, 20.0, Vector2::zeros(), Vector2::new(1.0, 1.0));
+        let err = Simulation::new(config, pos, vel, vec![10.0; n], vec![1000.0; n], vec![Kind::Fluid; n]).err().unwrap().to_string();
+        assert!(err.starts_with("velocities: row 5 is not finite or its magnitude overflows"), "{err}");
     }
 
     #[test]

@@ -94,33 +94,91 @@ def kinetic_energy(masses: np.ndarray, velocities: np.ndarray) -> float:
 T_END = 2.0
 
 
+#: Samples of the kinetic energy over 0 <= t <= T_END (the first at t = 0).
+DECAY_SAMPLES = 41
+
+
+def fitted_rate(t: np.ndarray, ke: np.ndarray) -> tuple[np.ndarray, float]:
+    """(KE/KE0, the least-squares slope of log(KE/KE0) against t [1/s])."""
+    ke = np.asarray(ke) / ke[0]
+    return ke, float(np.polyfit(np.asarray(t), np.log(ke), 1)[0])
+
+
 def decay(n: int, **options):
     """(t, KE/KE0, fitted decay rate, exact rate) on an n x n lattice."""
     scene = taylor_green(n=n, **options)
     sim = scene.simulation()
     mass = sim.masses()
-    t = np.linspace(0.0, T_END, 41)
+    t = np.linspace(0.0, T_END, DECAY_SAMPLES)
     ke = []
     for ti in t:
         sim.advance_to(float(ti))
         ke.append(kinetic_energy(mass, sim.velocities()))
-    ke = np.array(ke) / ke[0]
-    rate = float(np.polyfit(t, np.log(ke), 1)[0])
+    ke, rate = fitted_rate(t, np.array(ke))
     return t, ke, rate, scene.params["decay_rate"]
+
+
+class DecayProbe:
+    """The kinetic energy at every sample of a run and its fitted decay rate
+    against the exact one (the summary's "decay"). A run to T_END with 10
+    frames samples it where :func:`decay` does (4 samples a frame)."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.exact = float(scene.params["decay_rate"])
+        self.t: list[float] = []
+        self.ke: list[float] = []
+
+    def sample(self, t: float, sim) -> None:
+        self.t.append(t)
+        self.ke.append(kinetic_energy(sim.masses(), sim.velocities()))
+
+    def finish(self, out_dir: Path) -> dict[str, Any]:
+        if len(self.t) < 2 or self.ke[0] <= 0:
+            return {"decay": {"no_comparison": "fewer than two samples of the kinetic energy"}}
+        ke, rate = fitted_rate(np.array(self.t), np.array(self.ke))
+        return {"decay": {"t": self.t, "ke": ke.tolist(), "rate": rate, "exact": self.exact,
+                          "error": abs(rate - self.exact) / abs(self.exact)}}
+
+
+def _errors(summary: dict[str, Any]) -> dict[str, float]:
+    # The relative error of the fitted kinetic-energy decay rate (the validation's row).
+    error = summary.get("decay", {}).get("error")
+    return {} if error is None else {"decay_rate": float(error)}
+
+
+def _decays(out: Path, points: list[dict[str, Any]]) -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
+    """(t, KE/KE0, fitted rate, exact rate, wall time [s]) of each point (taylor_green
+    keywords), run as one sweep into out/sweeps/taylor_green (cleared first:
+    a validation measures the code as it is, never reuses older runs)."""
+    import shutil
+
+    from ..studies import sweep
+
+    where = out / "sweeps" / "taylor_green"
+    shutil.rmtree(where, ignore_errors=True)
+    result = sweep("taylor-green", points=points, t_end=T_END, n_frames=(DECAY_SAMPLES - 1) // 4, out_dir=where, progress=False)
+    decays = []
+    for row in result.rows:
+        if row["status"] != "completed":
+            raise RuntimeError(f"taylor-green {row['settings']}: {row['status']}: {row['error']}")
+        d = result.summaries[row["key"]]["decay"]
+        decays.append((np.array(d["t"]), np.array(d["ke"]), float(d["rate"]), float(d["exact"]), float(row["elapsed_s"])))
+    return decays
 
 
 def validate(out: Path, quick: bool) -> list:
     """The vortex's rows of the validation report and taylor_green.png."""
     # Imported when run: sphflow.validation imports the registry.
-    from ..validation.common import observed_order, pyplot, stopwatch
+    from ..validation.common import observed_order, pyplot
     from ..validation.result import CaseResult
 
     ns = (25, 50) if quick else (25, 50, 100)
+    # Every run of the group is one study on the sweep engine (sphflow.sweep,
+    # a LocalCluster): the runs of decay() (the same samples, the same
+    # numbers), side by side on the cores.
+    decays = _decays(out, [{"n": n} for n in ns] + [{"n": 50, "shifting": 0.0}])
     results, curves, errors = [], {}, []
-    for n in ns:
-        with stopwatch() as elapsed:
-            t, ke, rate, exact = decay(n)
-            wall = elapsed()
+    for n, (t, ke, rate, exact, wall) in zip(ns, decays):
         error = abs(rate - exact) / abs(exact)
         errors.append(error)
         curves[f"{n} x {n}"] = (t, ke)
@@ -135,9 +193,7 @@ def validate(out: Path, quick: bool) -> list:
     results.append(CaseResult("taylor-green convergence", "exact decay", "observed order of the rate error", order, None,
                               ", ".join(f"{n}x{n}" for n in ns), 0.0, kind="info", chart="taylor_green.png"))
     # Where plain WCSPH fails: no shifting.
-    with stopwatch() as elapsed:
-        t_plain, ke_plain, rate_plain, exact = decay(50, shifting=0.0)
-        wall = elapsed()
+    t_plain, ke_plain, rate_plain, exact, wall = decays[-1]
     plain_error = abs(rate_plain - exact) / abs(exact)
     results.append(CaseResult("taylor-green without shifting (fails)", "exact decay", "rate error (failure shown if >= 0.5)",
                               plain_error, 0.5, "50 x 50, no shifting", wall, kind="min", chart="taylor_green.png",
@@ -171,5 +227,8 @@ CASE = Case(
     builder=taylor_green,
     t_end=T_END,
     summary="the periodic Taylor-Green vortex at Re = 100: kinetic energy decays as exp(-16 pi^2 t / Re)",
+    outputs=(),
+    probes=lambda scene: [DecayProbe(scene)],
     validation=ValidationGroup("taylor_green", validate),
+    errors=_errors,
 )
