@@ -91,7 +91,7 @@ def write(tmp_path, text, name="bad.toml"):
     (("box = {", "circle = { center = [0.1, 0.1], radius = 0.05 }\nbox = {"), ValueError,
      r"\[\[fluid\]\] #1 needs exactly one shape key.*found box, circle"),
     (("max = [0.3, 0.2] }", "max = [0.7, 0.2] }"), ValueError, r"bad.toml: fluid 1 .* overlaps wall 1 .* wall layers"),
-    (("[[wall]]", '[[probe]]\ntype = "pressure"\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\]: live probes .* not available"),
+    (("[[wall]]", '[[probe]]\ntype = "presure"\npoint = [0.1, 0.1]\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\] 1: .*presure"),
     (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { wobble = { axis = 0 } }"), ValueError,
      r"\[\[wall\]\] #1 motion = .*unknown motion 'wobble'; expected one of fixed, translation, sine, rotation"),
     (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01 } }"), ValueError,
@@ -164,5 +164,6 @@ def test_cli_runs_a_scene_file(tmp_path, capsys):
     assert summary["status"] == "completed" and summary["scene"] == "still_beach"
     assert (out / "scene.toml").read_text() == (EXAMPLES / "still_beach.toml").read_text()
     assert (out / "flux.csv").is_file()
+    assert (out / "level_beach.csv").is_file() and summary["level_beach"]["samples"] > 0
     # The beach and the cylinder are walls: the scene's walls per body are in the summary.
     assert summary["params"]["walls"] == ["tank", "beach", "cylinder"]

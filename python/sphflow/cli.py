@@ -428,6 +428,7 @@ def _scene_file_parser() -> argparse.ArgumentParser:
     group.add_argument("--overwrite", action="store_true", help="clear --out first if it holds a run (default: refuse)")
     group.add_argument("--no-progress", action="store_true", help="no progress bar (default: a progress bar)")
     group.add_argument("--no-picture", action="store_true", help="skip final.png (default: [output] picture)")
+    _probe_options(p)
     return p
 
 
@@ -442,15 +443,22 @@ def _run_scene_file(args: argparse.Namespace) -> int:
     out = args.out or Path("runs") / args.scene_file.stem
     args.out = out
     prepare_run_dir(out, overwrite=args.overwrite)
-    probes = spec.probes(scene)
+    from .probe_tables import probes_from_options
+
+    asked = probes_from_options(args.probe, scene.config)
+    probes = spec.probes(scene) + asked
     with atomic_path(out / "scene.toml") as tmp:
         shutil.copyfile(args.scene_file, tmp)
     print(f"sphflow: {args.scene_file.name}, {scene.dim}D, {scene.n_fluid} fluid + {scene.n_wall} wall particles, "
           f"dx = {scene.config.spacing:g} m, h = {scene.config.h:g} m, c0 = {scene.config.c0:.4g} m/s -> {out}", file=sys.stderr)
     summary = run(scene, out, args.t_end or spec.t_end, n_frames=spec.n_frames, frame_dt=spec.frame_dt, threads=args.threads,
                   progress=not args.no_progress, probes=probes, picture=spec.picture and not args.no_picture,
-                  checkpoint_every=spec.checkpoint_every)
+                  checkpoint_every=spec.checkpoint_every, probe_rate=args.probe_rate)
     _report(summary)
+    for probe in probes:
+        name = getattr(probe, "name", None)
+        if name is not None and isinstance(summary.get(name), dict) and "samples" in summary[name]:
+            print(f"sphflow: probe {name}: {summary[name]['samples']} samples in {name}.csv", file=sys.stderr)
     for text in summary["warnings"]:
         print(f"sphflow: warning: {text}", file=sys.stderr)
     return 0

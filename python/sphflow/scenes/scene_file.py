@@ -236,7 +236,8 @@ class SceneFile:
 
     def probes(self, scene) -> list:
         """The run's probes: one ControlVolumeProbe per [[control_volume]], and
-        the [[probe]] tables through sphflow.probes.probes_from_table."""
+        the [[probe]] tables through sphflow.probes.probes_from_table
+        (docs/probes.md)."""
         from ..flux import ControlVolumeProbe, default_max_edge
 
         out: list = []
@@ -247,9 +248,9 @@ class SceneFile:
             probe = ControlVolumeProbe(cv["surface"], scene.config, csv_name=f"{name}.csv", chart_name=f"{name}.png", **options)
             out.append(probe if name == "flux" else _Named(probe, name))
         if self.probe_tables:
-            from .. import probes
+            from ..probes import probes_from_table
 
-            out.extend(probes.probes_from_table(self.probe_tables))  # type: ignore[attr-defined]
+            out.extend(probes_from_table(self.probe_tables, scene.config, where=f"{self.path.name}: [[probe]]"))
         return out
 
 
@@ -349,11 +350,12 @@ def load_scene_file(path: os.PathLike | str) -> SceneFile:
         result.control_volumes.append(_control_volume(_Table(item, f"[[control_volume]] #{k + 1}", path, keys), reader, dim))
     probes = top.take("probe", _list_of_tables, [])
     if probes:
-        from .. import probes as probe_module
+        from ..probes import probes_from_table
 
-        if not hasattr(probe_module, "probes_from_table"):
-            raise ValueError(f"{path.name}: [[probe]]: live probes from a scene file are not available in this version of sphflow yet; "
-                             "leave the [[probe]] tables out")
+        try:  # checked now, built against the scene's settings in SceneFile.probes
+            probes_from_table(probes, None, where=f"{path.name}: [[probe]]")
+        except (ValueError, TypeError) as err:
+            raise type(err)(str(err)) from None
         result.probe_tables = probes
     top.done()
     return result
