@@ -20,10 +20,10 @@ DEPTH = 0.3
 
 
 def first_mode_period(length: float, depth: float, g: float = GRAVITY) -> float:
-    """The first sloshing mode's period [s] of a rectangular tank in linear
-    theory: omega^2 = g k tanh(k depth), k = pi / length."""
-    k = math.pi / length
-    return 2.0 * math.pi / math.sqrt(g * k * math.tanh(k * depth))
+    """The first sloshing mode's period [s] in linear theory (sphflow.sloshing)."""
+    from ..sloshing import natural_frequency
+
+    return 2.0 * math.pi / natural_frequency(1, length, depth, g)
 
 
 def sloshing(*, dx: float = 0.01, amplitude: float = 0.01, period: float = 1.3, h_over_dx: float = 1.5, c0: Optional[float] = None,
