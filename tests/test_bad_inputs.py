@@ -22,6 +22,7 @@ from sphflow import Simulation, SolverConfig, cli, run
 from sphflow.io import open_run
 from sphflow.runner import SUMMARY_KEYS, _summary
 from sphflow.scenarios import dam_break, free_fall
+from sphflow.simulation import CHECKPOINT_FORMAT_VERSION
 
 QUICK = ["--no-picture", "--no-progress"]
 TINY = ["--dx", "0.1", "--t-end", "0.02", "--frames", "2", *QUICK]
@@ -192,7 +193,7 @@ CLI_CASES = [
     ("truncated frame", _truncated_frame, 2, "frame_00001.vtp: truncated or not a sphflow frame"),
     ("corrupt checkpoint", _corrupt_checkpoint, 2, "checkpoint.npz: "),
     ("checkpoint of another version", _other_version_checkpoint, 2,
-     "written by sphflow 0.1.0 in checkpoint format version 999; this sphflow (0.1.0) reads format version 1"),
+     f"written by sphflow 0.1.0 in checkpoint format version 999; this sphflow (0.1.0) reads format version {CHECKPOINT_FORMAT_VERSION}"),
     ("summary not a run's", _summary_not_a_run, 2, "summary.json: cannot read the run's summary"),
     ("resume to an earlier time", _resume_earlier, 2, "--t-end: 0.01 s is earlier than the checkpoint's time 0.02 s"),
     ("resume without a checkpoint", lambda r, t: ["resume", t], 2, "no checkpoint.npz to resume from"),

@@ -17,7 +17,8 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SCENE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
 #: Examples that describe a registry case's scene.
-TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "sloshing.toml": "sloshing", "spheric_test2.toml": "spheric-test2", "mesh_obstacle.toml": "mesh-obstacle"}
+TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "sloshing.toml": "sloshing", "spheric_test2.toml": "spheric-test2",
+         "mesh_obstacle.toml": "mesh-obstacle"}
 
 
 def test_there_are_examples():

@@ -5,7 +5,8 @@ report (``sphflow validate``) are derived from. See :mod:`.case` for what an
 entry holds and how a builder declares its parameters."""
 
 from . import channel, dam_break as _dam_break, free_fall as _free_fall, still_tank as _still_tank, taylor_green as _taylor_green
-from . import dam_break_obstacle as _dam_break_obstacle, mesh_obstacle as _mesh_obstacle, sloshing as _sloshing, spheric_test2 as _spheric_test2
+from . import dam_break_obstacle as _dam_break_obstacle, mesh_obstacle as _mesh_obstacle, sloshing as _sloshing
+from . import spheric_test2 as _spheric_test2
 from .case import Case, Parameter, ValidationGroup
 from .channel import couette, poiseuille
 from .dam_break import dam_break

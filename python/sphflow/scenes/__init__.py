@@ -7,4 +7,5 @@ from .builder import SceneBuilder, SceneWarning
 from .estimate import Estimate
 from .shapes import Ball, Box, Cylinder, Mesh, Polygon, Shape, circle, mesh_section, sphere
 
-__all__ = ["SceneBuilder", "SceneWarning", "Estimate", "Shape", "Box", "Ball", "Cylinder", "Mesh", "Polygon", "circle", "sphere", "mesh_section"]
+__all__ = ["SceneBuilder", "SceneWarning", "Estimate", "Shape", "Box", "Ball", "Cylinder", "Mesh", "Polygon", "circle", "sphere",
+           "mesh_section"]
