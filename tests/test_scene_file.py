@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from sphflow import WALL as WALL_KIND
 from sphflow.cli import main
 from sphflow.scenarios import REGISTRY
 from sphflow.scenes.scene_file import load_scene_file
@@ -16,7 +17,8 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SCENE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
 #: Examples that describe a registry case's scene.
-TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "spheric_test2.toml": "spheric-test2", "mesh_obstacle.toml": "mesh-obstacle"}
+TWINS = {"dam_break_obstacle.toml": "dam-break-obstacle", "sloshing.toml": "sloshing", "spheric_test2.toml": "spheric-test2",
+         "mesh_obstacle.toml": "mesh-obstacle"}
 
 
 def test_there_are_examples():
@@ -90,9 +92,11 @@ def write(tmp_path, text, name="bad.toml"):
     (("box = {", "circle = { center = [0.1, 0.1], radius = 0.05 }\nbox = {"), ValueError,
      r"\[\[fluid\]\] #1 needs exactly one shape key.*found box, circle"),
     (("max = [0.3, 0.2] }", "max = [0.7, 0.2] }"), ValueError, r"bad.toml: fluid 1 .* overlaps wall 1 .* wall layers"),
-    (("[[wall]]", '[[probe]]\ntype = "pressure"\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\]: live probes .* not available"),
-    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01, period = 1.0 } }"), ValueError,
-     r"\[\[wall\]\] #1 motion = .*moving walls are not available"),
+    (("[[wall]]", '[[probe]]\ntype = "presure"\npoint = [0.1, 0.1]\n[[wall]]'), ValueError, r"bad.toml: \[\[probe\]\] 1: .*presure"),
+    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { wobble = { axis = 0 } }"), ValueError,
+     r"\[\[wall\]\] #1 motion = .*unknown motion 'wobble'; expected one of fixed, translation, sine, rotation"),
+    (("max = [0.5, 0.4] }", "max = [0.5, 0.4] }\nmotion = { sine = { axis = 0, amplitude = 0.01 } }"), ValueError,
+     r"\[\[wall\]\] #1 motion = .*period"),
     (("[[wall]]", "[output]\nframes = 10\nframe_dt = 0.1\n[[wall]]"), ValueError, r"frames and frame_dt exclude each other"),
     (("[[wall]]", "[outptu]\n[[wall]]"), ValueError, r"bad.toml: the file outptu = \{\}: unknown key"),
 ])
@@ -138,6 +142,20 @@ def test_cli_reports_a_bad_file_in_one_line(tmp_path, capsys):
     assert "scene file not found" in capsys.readouterr().err
 
 
+def test_shaken_tank_follows_its_table():
+    """The sloshing example's tank moves as x0 + A sin(2 pi t / T) along x, to round-off."""
+    spec = load_scene_file(EXAMPLES / "sloshing.toml")
+    scene = spec.scene()
+    sim = scene.simulation()
+    sim.advance_to(0.1)
+    walls = scene.kinds == WALL_KIND
+    expected = scene.positions[walls].copy()
+    expected[:, 0] += 0.01 * np.sin(2 * np.pi * sim.time / 1.3)
+    np.testing.assert_allclose(sim.positions()[walls], expected, rtol=0, atol=1e-12)
+    # The domain holds the tank wherever the table takes it.
+    assert scene.config.domain_lo[0] < scene.positions[:, 0].min() - 0.01
+
+
 @pytest.mark.slow
 def test_cli_runs_a_scene_file(tmp_path, capsys):
     out = tmp_path / "beach"
@@ -147,5 +165,6 @@ def test_cli_runs_a_scene_file(tmp_path, capsys):
     assert summary["status"] == "completed" and summary["scene"] == "still_beach"
     assert (out / "scene.toml").read_text() == (EXAMPLES / "still_beach.toml").read_text()
     assert (out / "flux.csv").is_file()
+    assert (out / "level_beach.csv").is_file() and summary["level_beach"]["samples"] > 0
     # The beach and the cylinder are walls: the scene's walls per body are in the summary.
     assert summary["params"]["walls"] == ["tank", "beach", "cylinder"]
