@@ -245,7 +245,7 @@ impl<const D: usize> ForceModel<D> {
                 }
             });
             if sum_w > 0.0 {
-                // The wall's own velocity, not its record's (mDBC's mirror).
+                // The wall's prescribed velocity.
                 *out = wall_vel[a] * 2.0 - sum_wv / sum_w;
             }
         });
@@ -300,12 +300,17 @@ impl<const D: usize> ForceModel<D> {
         // Walls have no fluid volume.
         let both_fluid = a.fluid_volume > 0.0 && b.fluid_volume > 0.0;
         let viscosity = if both_fluid { self.artificial_viscosity } else { self.wall_viscosity };
+        // Under mDBC a wall pushes and never pulls: its density never goes
+        // below rho0 (`mdbc`), and a fluid particle in tension (a splash)
+        // does not draw itself into it either. Without this, spray falling
+        // on the floor of the Lobovsky tank went through it.
+        let (mut pr_a, mut pr_b) = (a.p_over_rho2, b.p_over_rho2);
+        if self.mdbc && !both_fluid {
+            (pr_a, pr_b) = (pr_a.max(0.0), pr_b.max(0.0));
+        }
         let pressure = match self.riemann {
-            None => pressure::radial(a.p_over_rho2, b.p_over_rho2),
-            Some(riemann) => {
-                let (p_a, p_b) = (a.p_over_rho2 * a.rho * a.rho, b.p_over_rho2 * b.rho * b.rho);
-                riemann.radial(p_a, p_b, a.rho, b.rho, v_ab_dot_r, pair.r2)
-            }
+            None => pressure::radial(pr_a, pr_b),
+            Some(riemann) => riemann.radial(pr_a * a.rho * a.rho, pr_b * b.rho * b.rho, a.rho, b.rho, v_ab_dot_r, pair.r2),
         };
         let radial = viscosity.radial(v_ab_dot_r, pair.inv) + pressure;
         let mut acc = pair.r * (radial * pair.f);

@@ -101,11 +101,15 @@ impl<const D: usize> GhostSums<D> {
         }
         let vel = self.vel / shepard_sum;
         let shepard = self.b[0] / shepard_sum;
+        // A wall never goes below the rest density. A ghost node at the free
+        // surface sees a few fluid particles on one side, and its density
+        // would be in suction and pull the fluid onto the wall (DualSPHysics'
+        // mDBC2 keeps such walls at rho0: "trying to avoid too negative
+        // pressures"). The same holds where the fit sees a thin sheet of
+        // fluid (the Lobovsky case's jet up the wall diverged in tension
+        // without it) or the ringing of an impact: a wall that pulls holds
+        // fluid against it, which a real wall does not do either.
         if shepard_sum < FREE_SURFACE_SUM {
-            // A ghost node at the free surface sees a few fluid particles on
-            // one side: its density would be in suction and pull the fluid
-            // onto the wall, so it is kept at the rest density or above
-            // (DualSPHysics' mDBC2: "trying to avoid too negative pressures").
             return GhostValue { rho: shepard.max(rho0), vel, corrected: false };
         }
         let mut a = self.a;
@@ -122,23 +126,22 @@ impl<const D: usize> GhostSums<D> {
                 for j in 0..D {
                     rho += x[j + 1] * ghost_offset[j];
                 }
-                if rho.is_finite() && rho > 0.0 {
-                    return GhostValue { rho, vel, corrected: true };
+                if rho.is_finite() {
+                    return GhostValue { rho: rho.max(rho0), vel, corrected: true };
                 }
             }
         }
-        GhostValue { rho: shepard, vel, corrected: false }
+        GhostValue { rho: shepard.max(rho0), vel, corrected: false }
     }
 }
 
-/// The velocity a wall particle of velocity `wall_vel` shows the fluid in
-/// the pair terms, from the fluid velocity `ghost_vel` at its ghost node and
-/// its normal: the ghost's velocity mirrored across the wall, its tangential
-/// part kept and its normal part (relative to the wall) reversed, so that
-/// the normal velocity vanishes at the wall surface (impermeable) and the
-/// pressure, continuity and artificial-viscosity terms see no shear there.
-/// No slip is the laminar term's business: with `no_slip` it sees
-/// 2 v_w - v~ instead (`forces::ForceModel::no_slip_wall_velocities`).
+/// The velocity a free-slip wall shows the laminar viscosity: the fluid
+/// velocity `ghost_vel` at its ghost node mirrored across the wall (relative
+/// to the wall's `wall_vel`), its tangential part kept and its normal part
+/// reversed, so that no shear acts at the wall surface. The other terms see
+/// the wall's own velocity, as in DualSPHysics' mDBC: a mirrored normal
+/// velocity would double the expansion of fluid leaving a wall in the
+/// continuity equation and put the dam break's run-up jet in tension.
 #[inline]
 pub fn mirrored_velocity<const D: usize>(
     wall_vel: &SVector<f64, D>,
@@ -168,11 +171,12 @@ pub fn fluid_prefix(kind: &[Kind], out: &mut Vec<u32>) {
 }
 
 /// The mDBC pass over the wall particles: their density (into `rho`) and
-/// the velocity they show the fluid (into `vel`), from the fluid's `rho`,
-/// `vel`, `mass` at positions `pos`. Fluid rows are left as they are. The
-/// grid must be the one `pos` was last sorted into (its cells are wider than
-/// the support plus the drift since, so the ghost's stencil holds every
-/// fluid particle within the support), `fluid_before` its `fluid_prefix`.
+/// the free-slip velocity of the laminar term (into `slip_vel`, for walls;
+/// fluid rows get their own `vel`), from the fluid's `rho`, `vel`, `mass` at
+/// positions `pos`. Fluid densities are left as they are. The grid must be
+/// the one `pos` was last sorted into (its cells are wider than the support
+/// plus the drift since, so the ghost's stencil holds every fluid particle
+/// within the support), `fluid_before` its `fluid_prefix`.
 #[allow(clippy::too_many_arguments)]
 pub fn wall_states<const D: usize>(
     kernel: &Kernel,
@@ -181,19 +185,23 @@ pub fn wall_states<const D: usize>(
     kind: &[Kind],
     normal: &[SVector<f64, D>],
     mass: &[f64],
-    wall_vel: &[SVector<f64, D>],
+    vel: &[SVector<f64, D>],
     fluid_before: &[u32],
     rho0: f64,
     rho: &mut [f64],
-    vel: &mut [SVector<f64, D>],
+    slip_vel: &mut Vec<SVector<f64, D>>,
 ) {
     let support = kernel.support;
-    let values: Vec<Option<(f64, SVector<f64, D>)>> = (0..pos.len())
-        .into_par_iter()
+    slip_vel.resize(pos.len(), SVector::zeros());
+    let read: &[f64] = rho;
+    let values: Vec<f64> = slip_vel
+        .par_iter_mut()
+        .enumerate()
         .with_min_len(MIN_CHUNK)
-        .map(|a| {
+        .map(|(a, slip)| {
+            *slip = vel[a];
             if kind[a] != Kind::Wall {
-                return None;
+                return read[a];
             }
             let ghost = pos[a] + normal[a] * 2.0;
             let mut sums = GhostSums::<D>::default();
@@ -201,19 +209,15 @@ pub fn wall_states<const D: usize>(
             grid.for_each_near_point(&ghost, pos, support, wet, |b, dr| {
                 if kind[b] == Kind::Fluid {
                     let r = dr.norm();
-                    sums.add(dr, kernel.w(r), kernel.dw_over_r(r), mass[b], rho[b], &vel[b]);
+                    sums.add(dr, kernel.w(r), kernel.dw_over_r(r), mass[b], read[b], &vel[b]);
                 }
             });
             let value = sums.value(&(normal[a] * 2.0), rho0);
-            Some((value.rho, mirrored_velocity(&wall_vel[a], &value.vel, &normal[a])))
+            *slip = mirrored_velocity(&vel[a], &value.vel, &normal[a]);
+            value.rho
         })
         .collect();
-    rho.par_iter_mut().zip(vel.par_iter_mut()).zip(values.par_iter()).with_min_len(MIN_CHUNK).for_each(|((r, v), value)| {
-        if let Some((rho_w, vel_w)) = value {
-            *r = *rho_w;
-            *v = *vel_w;
-        }
-    });
+    rho.copy_from_slice(&values);
 }
 
 #[cfg(test)]
@@ -255,7 +259,7 @@ mod tests {
             let wall = Vector2::new(0.3 * dx, -(layer as f64 + 0.5) * dx);
             let normal = Vector2::new(0.0, -wall.y);
             let sums = lattice_sums(wall + normal * 2.0, 0.0, grad, dx, &kernel);
-            let value = sums.value(&(normal * 2.0), 1000.0);
+            let value = sums.value(&(normal * 2.0), 990.0);
             let exact = 1000.0 + grad.dot(&wall);
             assert!(value.corrected, "layer {layer}");
             assert!((value.rho - exact).abs() < 1e-9 * exact, "layer {layer}: {} vs {exact}", value.rho);
@@ -275,7 +279,7 @@ mod tests {
         let wall = Vector2::new(0.02 * angle.cos(), 0.02 * angle.sin()) - inward * (1.5 * dx);
         let normal = inward * (1.5 * dx);
         let sums = lattice_sums(wall + normal * 2.0, angle, grad, dx, &kernel);
-        let value = sums.value(&(normal * 2.0), 1000.0);
+        let value = sums.value(&(normal * 2.0), 990.0);
         let exact = 1000.0 + grad.dot(&wall);
         assert!(value.corrected);
         assert!((value.rho - exact).abs() < 1e-9 * exact, "{} vs {exact}", value.rho);
@@ -297,6 +301,10 @@ mod tests {
         assert_eq!(value.rho, 1000.0, "suction at a free-surface wall is cut at rho0");
         let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0);
         assert_eq!((dry.rho, dry.vel), (1000.0, Vector2::zeros()));
+        // A fit in suction is cut at rho0 too.
+        let sums = lattice_sums(Vector2::new(0.0, 0.015), 0.0, Vector2::new(0.0, 0.0), dx, &kernel);
+        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0);
+        assert!(fit.corrected && fit.rho == 1001.0);
     }
 
     #[test]

@@ -464,12 +464,16 @@ impl<const D: usize> Simulation<D> {
         }
         if self.model.mdbc {
             let (kernel, rho0) = (&self.model.kernel, self.config.rho0);
-            let (rho, vel) = (&mut self.rho_pred, &mut self.vel_pred);
             let before = &self.fluid_before;
-            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &p.vel, before, rho0, rho, vel);
+            let (rho, slip) = (&mut self.rho_pred, &mut self.viscous_velocities);
+            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &self.vel_pred, before, rho0, rho, slip);
         }
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
-        self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &p.vel, &self.records, &mut self.viscous_velocities);
+        // Free slip under mDBC: the laminar term sees the mirrored velocities `wall_states` left.
+        let free_slip_mirror = self.model.mdbc && !self.config.no_slip && self.model.laminar.nu > 0.0;
+        if !free_slip_mirror {
+            self.model.no_slip_wall_velocities(&self.grid, &p.pos, &p.kind, &p.vel, &self.records, &mut self.viscous_velocities);
+        }
     }
 
     /// The pair loop, from the records of `prepare_records`.

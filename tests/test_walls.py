@@ -15,12 +15,22 @@ LENGTH = 1.0
 SETTLE_S = 1.0
 
 
+#: Points on the wall surfaces: the floor's middle, the left wall at half and
+#: three quarters of the depth, the right wall near the bottom.
+WALL_POINTS = np.array([[LENGTH / 2, 0.0], [0.0, DEPTH / 2], [0.0, DEPTH / 4], [LENGTH, 0.1 * DEPTH]])
+
+
 @pytest.fixture(scope="module")
 def settled():
     scene = still_tank(dx=DX, length=LENGTH, depth=DEPTH, wall_model="mdbc", no_slip=False)
     sim = scene.simulation()
-    sim.advance_to(SETTLE_S)
-    return scene, sim
+    probe = PressureProbe(scene.config, WALL_POINTS)
+    # The static pressure: the mean of ten samples over the second half of the
+    # run (a still tank's particles jitter by a fraction of a percent of rho g depth).
+    for t in np.linspace(SETTLE_S / 2, SETTLE_S, 10):
+        sim.advance_to(float(t))
+        probe.sample(sim.time, sim)
+    return scene, sim, probe
 
 
 def test_the_tank_builder_gives_each_wall_particle_its_vector_to_the_surface():
@@ -57,21 +67,22 @@ def test_mdbc_without_normals_is_refused_naming_them():
 
 
 def test_mdbc_reads_the_hydrostatic_pressure_on_the_wall_face(settled):
-    scene, sim = settled
+    scene, sim, probe = settled
     rho_g = scene.params["rho0"] * scene.params["g"]
-    # Points on the wall surfaces: the floor's middle, the left wall at half and
-    # three quarters of the depth, the right wall near the bottom.
-    points = np.array([[LENGTH / 2, 0.0], [0.0, DEPTH / 2], [0.0, DEPTH / 4], [LENGTH, 0.1 * DEPTH]])
-    probe = PressureProbe(scene.config, points)
-    probe.sample(sim.time, sim)
-    expected = rho_g * (DEPTH - points[:, 1])
+    # The static pressure of the column's actual weight: its fluid is compressed
+    # by up to g depth / c0^2 = 0.5% at the bottom, so it weighs about 0.25% more
+    # than rho0 depth; the floor carries all of it (vertical walls).
+    fluid = scene.kinds == sphflow.FLUID
+    mean_density = scene.masses[fluid].sum() / (LENGTH * DEPTH)
+    expected = mean_density * scene.params["g"] * (DEPTH - WALL_POINTS[:, 1])
     # The bound, 0.5% of rho g depth: the mDBC walls carry the fluid's
     # linear pressure, so the probe's linear fit spans the wall face.
-    assert np.abs(probe.values[-1] - expected).max() <= 0.005 * rho_g * DEPTH
+    measured = np.mean(probe.values, axis=0)
+    assert np.abs(measured - expected).max() <= 0.005 * rho_g * DEPTH, (measured - expected) / (rho_g * DEPTH)
 
 
 def test_mdbc_keeps_the_fluid_half_a_spacing_off_the_wall(settled):
-    scene, sim = settled
+    scene, sim, _ = settled
     fluid = sim.kinds() == sphflow.FLUID
     x = sim.positions()[fluid]
     below = x[:, 1] < 0.8 * DEPTH  # the first layer near the free surface is left to the surface's own motion

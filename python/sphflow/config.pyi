@@ -67,13 +67,13 @@ class SolverConfig:
     alpha: float = 0.1
     #: Monaghan artificial viscosity alpha on fluid-wall pairs (0: none, the default; DBC walls then hold the fluid by pressure alone) [-]; default 0.0; >= 0.
     wall_alpha: float = 0.0
-    #: Wall model: dynamic boundary particles (dbc), or their density from a ghost node mirrored into the fluid (mdbc, English et al. 2022; needs wall normals); default 'dbc'; one of dbc, mdbc.
-    wall_model: Literal['dbc', 'mdbc'] = 'dbc'
+    #: Wall model: dynamic boundary particles (dbc), or their density from a ghost node mirrored into the fluid (mdbc, English et al. 2022; needs wall normals); default 'mdbc'; one of dbc, mdbc.
+    wall_model: Literal['dbc', 'mdbc'] = 'mdbc'
     #: Pressure term: symmetric (Monaghan 1992), or with the low-dissipation Riemann pressure of Zhang, Hu & Adams (2017), which damps the acoustic spike of impacts; default 'symmetric'; one of symmetric, riemann.
     pressure_scheme: Literal['symmetric', 'riemann'] = 'symmetric'
     #: Laminar kinematic viscosity nu (Morris, Fox & Zhu 1997); 0 switches it off [m^2/s]; default 0.0; >= 0.
     viscosity: float = 0.0
-    #: No-slip walls: wall particles carry 2 v_wall - v_fluid in the laminar term (Adami et al. 2012; under mdbc in every term, v_fluid at the ghost node); off: free slip (dbc: walls carry their own velocity; mdbc: the ghost's velocity mirrored, tangential kept, normal reversed); default True.
+    #: No-slip walls for the laminar term: wall particles carry 2 v_wall - v_fluid (Adami et al. 2012); off: free slip under mdbc (the fluid's velocity mirrored across the wall), the walls' own velocity under dbc; default True.
     no_slip: bool = True
     #: Background pressure added to the Tait equation (0: plain Tait) [Pa]; default 0.0; >= 0.
     background_pressure: float = 0.0

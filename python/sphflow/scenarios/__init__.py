@@ -4,11 +4,13 @@ command line (``sphflow scenes``, ``sphflow run NAME``) and the validation
 report (``sphflow validate``) are derived from. See :mod:`.case` for what an
 entry holds and how a builder declares its parameters."""
 
-from . import channel, dam_break as _dam_break, free_fall as _free_fall, still_tank as _still_tank, taylor_green as _taylor_green
+from . import channel, dam_break as _dam_break, free_fall as _free_fall, lobovsky as _lobovsky, still_tank as _still_tank, \
+    taylor_green as _taylor_green
 from .case import Case, Parameter, ValidationGroup
 from .channel import couette, poiseuille
 from .dam_break import dam_break
 from .free_fall import free_fall
+from .lobovsky import lobovsky
 from .scene import Scene
 from .still_tank import still_tank
 from .taylor_green import taylor_green
@@ -17,11 +19,12 @@ from .taylor_green import taylor_green
 #: validation report keeps this order).
 REGISTRY: dict[str, Case] = {
     case.name: case
-    for case in (_still_tank.CASE, _free_fall.CASE, channel.POISEUILLE, channel.COUETTE, _taylor_green.CASE, _dam_break.CASE)
+    for case in (_still_tank.CASE, _free_fall.CASE, channel.POISEUILLE, channel.COUETTE, _taylor_green.CASE, _dam_break.CASE,
+                 _lobovsky.CASE)
 }
 
 #: The builders by case name.
 BUILDERS = {name: case.builder for name, case in REGISTRY.items()}
 
 __all__ = ["Case", "Parameter", "REGISTRY", "BUILDERS", "Scene", "ValidationGroup", "dam_break", "still_tank", "free_fall",
-           "poiseuille", "couette", "taylor_green"]
+           "poiseuille", "couette", "taylor_green", "lobovsky"]

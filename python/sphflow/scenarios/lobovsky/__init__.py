@@ -1,0 +1,74 @@
+"""Lobovský et al. (2014), J. Fluids Struct. 48:407: a dam break of a
+0.6 m wide, H = 0.3 m high column in a 1.61 m tank, whose surge hits the
+downstream wall, where four pressure sensors sit (z = 3, 15, 30 and 80 mm),
+and four wave gauges along the tank. The standard benchmark of impact
+pressures. This folder holds the builder and its registry entry (here), the
+data (``reference``), the sensors and gauges (``sensors``) and the
+validation rows (``validation``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from .._builders import GRAVITY, tank_scene
+from ..case import Case, ValidationGroup
+from ..scene import Scene
+from .reference import HEIGHT, TANK_LENGTH, WIDTH
+
+
+def lobovsky(
+    *,
+    dx: float = 0.005,
+    tank_height: float = 0.6,
+    h_over_dx: float = 1.5,
+    c0: Optional[float] = None,
+    rho0: float = 997.0,
+    gamma: float = 7.0,
+    g: float = GRAVITY,
+    **solver_options: Any,
+) -> Scene:
+    """The Lobovský et al. (2014) dam break, H = 300 mm (2D).
+
+    Args:
+        dx: particle spacing [m]; H / dx = 60 at the default.
+        tank_height: height of the tank's walls [m] (the experiment's tank is 0.6 m high).
+        h_over_dx: smoothing length over spacing [-].
+        c0: speed of sound [m/s]; default 10 sqrt(2 g H).
+        rho0: rest density [kg/m^3] (the paper's water, 997).
+        gamma: exponent of the Tait equation of state [-].
+        g: gravity [m/s^2].
+        **solver_options: any other SolverConfig field (wall_model, alpha, ...).
+
+    Returns a Scene with params height, width, tank_length and the derived settings.
+    """
+    scene = tank_scene("lobovsky", dx=dx, column=[WIDTH, HEIGHT], tank=[TANK_LENGTH, tank_height], h_over_dx=h_over_dx, c0=c0,
+                       rho0=rho0, gamma=gamma, g=g, solver_options=solver_options)
+    built = scene.params["column"]
+    scene.params.update(width=built[0], height=built[1], tank_length=scene.params["tank"][0])
+    return scene
+
+
+def _probes(scene: Scene):
+    from .sensors import lobovsky_probes
+
+    return lobovsky_probes(scene)
+
+
+def _validate(out, quick):
+    from .validation import run
+
+    return run(out, quick)
+
+
+CASE = Case(
+    name="lobovsky",
+    builder=lobovsky,
+    t_end=1.3,
+    summary="Lobovsky et al. (2014) dam break: wall pressures at four sensors and water levels at four gauges",
+    outputs=("sensors.csv", "sensors.png", "gauges.csv", "gauges.png"),
+    probes=_probes,
+    validation=ValidationGroup("lobovsky", _validate),
+)
+
+__all__ = ["CASE", "lobovsky"]

@@ -1,0 +1,136 @@
+"""The Lobovský case's validation rows: the first impact's peak pressure at
+sensors 1-3 against the experiment's 95% band of peaks over 100 runs, its
+arrival, the lowest wall pressure (ringing), sensor 2 inside the ensemble
+band over T = 2.3-7, and the water levels at the four gauges, for the
+default model and, in the full report, the wall models and impact
+treatments side by side with their cost.
+
+The quick (CI) run, H/dx = 30 up to T = 3.2, bounds what fits there: the
+arrival and the gauges' levels up to the impact; the rest is reported."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...validation.common import pyplot, stopwatch
+from ...validation.result import CaseResult
+from . import lobovsky
+from .observables import compare
+from .reference import GAUGES, HEIGHT, sensor2_band, single_event, water_levels
+from .sensors import record
+
+REFERENCE = "Lobovsky et al. (2014), H = 300 mm"
+
+#: The bounds of issue #13.
+ARRIVAL_TOL, RINGING_MIN, BAND_MIN, LEVEL_RMS_MAX = 0.03, -0.5, 0.8, 0.05
+
+#: The full report's variants: the default, then the wall models and impact
+#: treatments it was chosen against (name, settings).
+VARIANTS: list[tuple[str, dict[str, Any]]] = [
+    ("default", {}),
+    ("dbc", {"wall_model": "dbc"}),
+    ("mdbc, riemann, alpha 0", {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0}),
+    ("mdbc, alpha 0.02", {"wall_model": "mdbc", "alpha": 0.02}),
+]
+
+
+def run_one(dx: float, T_end: float, settings: dict[str, Any]) -> dict[str, Any]:
+    scene = lobovsky(dx=dx, **settings)
+    sim = scene.simulation()
+    with stopwatch() as elapsed:
+        rec = record(scene, sim, T_end / math.sqrt(scene.params["g"] / HEIGHT))
+        wall = elapsed()
+    n = len(scene.positions)
+    return dict(rec=rec, cmp=compare(rec), wall=wall, n=n, steps=sim.n_steps, rate=n * sim.n_steps / sim.stats()["wall_s"])
+
+
+def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str]) -> list[CaseResult]:
+    c, wall = r["cmp"], r["wall"]
+    case = f"Lobovsky ({name})"
+    rows = []
+    for s, peak in c["peaks"].items():
+        tol_hi = peak["p97.5"] if "peaks" in bounded else None
+        tol_lo = peak["p2.5"] if "peaks" in bounded else None
+        rows.append(CaseResult(case, REFERENCE + ", Table 2", f"sensor {s} first-impact peak p/(rho g H), <= 97.5th pct.", peak["value"],
+                               tol_hi, res, wall, kind="max" if tol_hi else "info", chart="lobovsky.png",
+                               details={"median": peak["median"], "p2.5": peak["p2.5"], "p97.5": peak["p97.5"]}))
+        rows.append(CaseResult(case, REFERENCE + ", Table 2", f"sensor {s} first-impact peak p/(rho g H), >= 2.5th pct.", peak["value"],
+                               tol_lo, res, wall, kind="min" if tol_lo else "info", chart="lobovsky.png"))
+    arrival = abs(c["arrival"]["error"])
+    rows.append(CaseResult(case, REFERENCE + ", measured event", "|arrival T - T_exp| at sensor 1 (p = 0.5 rho g H)", arrival,
+                           ARRIVAL_TOL if "arrival" in bounded else None, res, wall, kind="max" if "arrival" in bounded else "info",
+                           chart="lobovsky.png", details=c["arrival"]))
+    rows.append(CaseResult(case, REFERENCE, "lowest sensor pressure p/(rho g H) from the impact on", c["min_pressure"],
+                           RINGING_MIN if "ringing" in bounded else None, res, wall, kind="min" if "ringing" in bounded else "info",
+                           chart="lobovsky.png"))
+    lo, hi = c["band_window"]
+    rows.append(CaseResult(case, REFERENCE + ", ensemble", f"share of T = {lo:.1f}-{hi:.1f} with sensor 2 inside the 2.5-97.5% band",
+                           c["band_fraction"], BAND_MIN if "band" in bounded else None, res, wall,
+                           kind="min" if "band" in bounded else "info", chart="lobovsky.png"))
+    for gauge, rms in c["level_rms"].items():
+        rows.append(CaseResult(case, REFERENCE + ", wave gauges", f"RMS (h - h_exp)/H at {gauge}, T <= {min(7.0, c['T_end']):.1f}", rms,
+                               LEVEL_RMS_MAX if "levels" in bounded else None, res, wall, kind="max" if "levels" in bounded else "info",
+                               chart="lobovsky.png"))
+    rows.append(CaseResult(case, "cost", "particle-steps per second", r["rate"], None, res, wall, kind="info"))
+    return rows
+
+
+def run(out: Path, quick: bool) -> list[CaseResult]:
+    if quick:
+        dx, T_end, variants, bounded = 0.01, 3.2, VARIANTS[:1], {"arrival", "levels"}
+    else:
+        dx, T_end, variants, bounded = 0.005, 7.0, VARIANTS, {"peaks", "arrival", "ringing", "band", "levels"}
+    results, runs = [], {}
+    for name, settings in variants:
+        r = run_one(dx, T_end, settings)
+        runs[name] = r
+        res = f"H/dx = {round(HEIGHT / dx)}, {r['n']} particles, {r['steps']} steps"
+        results += _rows(name, r, res, bounded if name == "default" else set())
+    _chart(out / "lobovsky.png", runs)
+    return results
+
+
+def _chart(path: Path, runs: dict[str, dict[str, Any]]) -> None:
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5), dpi=110)
+    T_exp, p_exp = single_event()
+    Tb, lo, med, hi = sensor2_band()
+    Tl, levels = water_levels()
+    for ax, s in ((axes[0, 0], 1), (axes[0, 1], 2)):
+        if s == 2:
+            ax.fill_between(Tb, lo, hi, color="0.85", label="experiment 2.5-97.5%")
+        ax.plot(T_exp, p_exp[s], "k-", lw=0.8, label="experiment, one event")
+        for i, (name, r) in enumerate(runs.items()):
+            ax.plot(r["rec"]["T"], r["rec"]["p"][:, s - 1], color=f"C{i}", lw=0.7, label=name)
+        ax.set_xlim(2.0, 7.0)
+        ax.set_ylim(-2.0, 8.0)
+        ax.set_xlabel("T = t sqrt(g/H)")
+        ax.set_ylabel("p / (rho g H)")
+        ax.set_title(f"sensor {s} (z = {[3, 15][s - 1]} mm)")
+        ax.legend(fontsize=7)
+    ax = axes[1, 0]
+    for name, r in runs.items():
+        ax.plot(r["rec"]["T"], r["rec"]["p"][:, 0], lw=0.7, label=name)
+    ax.plot(T_exp, p_exp[1], "k-", lw=0.8, label="experiment, one event")
+    ax.set_xlim(2.2, 3.0)
+    ax.set_xlabel("T")
+    ax.set_ylabel("p / (rho g H)")
+    ax.set_title("sensor 1, the first impact (full scale)")
+    ax.legend(fontsize=7)
+    ax = axes[1, 1]
+    for k, gauge in enumerate(GAUGES):
+        ax.plot(Tl, levels[gauge], "k-", lw=0.8)
+        r = next(iter(runs.values()))
+        ax.plot(r["rec"]["T_gauge"], r["rec"]["h"][:, k], color=f"C{k}", lw=1, label=f"{gauge} ({next(iter(runs))})")
+    ax.set_xlim(0, 7)
+    ax.set_xlabel("T")
+    ax.set_ylabel("h / H")
+    ax.set_title("water levels (black: experiment)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

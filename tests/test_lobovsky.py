@@ -1,0 +1,59 @@
+"""The Lobovský et al. (2014) dam break at CI size (H/dx = 30, up to the
+first impact, T = 3.2): what fits there against the experiment: the
+impact's arrival at sensor 1 and the water levels at the four gauges. The
+peaks, the ringing and sensor 2's band are bounds of the full report (H/dx
+>= 60, `sphflow validate`; docs/validation/walls.md)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import sphflow
+from sphflow.scenarios import REGISTRY, lobovsky
+from sphflow.scenarios.lobovsky.observables import compare
+from sphflow.scenarios.lobovsky.reference import HEIGHT, SENSOR_HEIGHTS, peak_pressures
+from sphflow.scenarios.lobovsky.sensors import record
+
+DX = 0.01
+T_END = 3.2
+
+
+@pytest.fixture(scope="module")
+def impact():
+    scene = lobovsky(dx=DX)
+    sim = scene.simulation()
+    rec = record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT))
+    return scene, rec, compare(rec)
+
+
+def test_the_scene_is_the_experiment():
+    scene = lobovsky(dx=DX)
+    assert scene.params["width"] == pytest.approx(0.6) and scene.params["height"] == pytest.approx(0.3)
+    assert scene.params["tank_length"] == pytest.approx(1.61)
+    assert scene.config.wall_model == "mdbc" and scene.wall_normals is not None
+    assert "lobovsky" in REGISTRY
+    assert sorted(peak_pressures()) == [1, 2, 3, 4] and len(SENSOR_HEIGHTS) == 4
+
+
+@pytest.mark.slow
+def test_the_impact_arrives_when_it_did_in_the_experiment(impact):
+    scene, rec, c = impact
+    # Sensor 1 crossing 0.5 rho g H on the rising edge, the same definition on
+    # the measured event. A sensor reads the fluid within the kernel's reach,
+    # which the front (u ~ 2 sqrt(g H)) crosses in a time h / H in T: at
+    # H/dx = 30 that is 0.05; the issue's 0.03 is the full report's bound
+    # (H/dx = 60, h/H = 0.025).
+    assert abs(c["arrival"]["error"]) <= scene.params["h"] / HEIGHT, c["arrival"]
+    # Sensor 1 is wet (reads non-zero) from the impact on (the mDBC walls let the fluid reach
+    # the wall face; DBC's gap left sensor 1 dry).
+    after = rec["T"] > c["arrival"]["value"] + 0.05
+    assert (rec["p"][after, 0] != 0).mean() > 0.9
+
+
+@pytest.mark.slow
+def test_the_water_levels_follow_the_gauges(impact):
+    _, _, c = impact
+    # The issue's bound, RMS <= 5% of H, here up to the impact (T <= 3.2).
+    for gauge, rms in c["level_rms"].items():
+        assert rms <= 0.05, (gauge, rms)
