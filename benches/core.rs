@@ -15,6 +15,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nalgebra::SVector;
+use sphflow::setting::Value;
 use sphflow::{Config, Kind, Simulation};
 
 const RHO0: f64 = 1000.0;
@@ -136,7 +137,41 @@ fn bench_case<const D: usize>(c: &mut Criterion, label: &str, target: usize, set
     }
 }
 
+/// The cost of each wall model and pressure term: a step of the 2D dam break
+/// (10 000 particles, through the start of the collapse) with the walls as
+/// dynamic boundary particles and as mDBC, and with the Riemann pressure.
+fn wall_models(c: &mut Criterion) {
+    let variants = [("dbc", "dbc", "symmetric"), ("mdbc", "mdbc", "symmetric"), ("mdbc_riemann", "mdbc", "riemann")];
+    for (label, wall_model, scheme) in variants {
+        if std::env::var("SPHFLOW_BENCH_CASE").is_ok_and(|case| case != format!("walls/{label}")) {
+            continue;
+        }
+        let dx = (2.0 / 10_000f64).sqrt();
+        let (pos, kind, rho, mass) = dam_break_particles::<2>(dx);
+        let n = pos.len();
+        // The vector from each wall particle to the tank's inner box [0, 4] x [0, 4].
+        let normals = pos
+            .iter()
+            .zip(&kind)
+            .map(|(x, k)| if *k == Kind::Wall { x.map(|v| v.clamp(0.0, 4.0)) - x } else { SVector::zeros() })
+            .collect();
+        let margin = 5.0 * dx;
+        let mut config =
+            Config::new(dx, 1.5 * dx, 10.0 * (2.0 * G * 2.0f64).sqrt(), SVector::repeat(-margin), SVector::from([4.0 + margin, 6.0]));
+        config.set("wall_model", &Value::Name(wall_model.into())).expect("a wall model");
+        config.set("pressure_scheme", &Value::Name(scheme.into())).expect("a pressure scheme");
+        let mut sim =
+            Simulation::with_normals(config, pos, vec![SVector::zeros(); n], mass, rho, kind, Some(normals)).expect("valid scene");
+        sim.step(200).expect("stable");
+        let mut group = c.benchmark_group("walls/step");
+        group.sample_size(20).throughput(Throughput::Elements(n as u64));
+        group.bench_function(BenchmarkId::from_parameter(label), |b| b.iter(|| sim.step(1).expect("stable")));
+        group.finish();
+    }
+}
+
 fn benches(c: &mut Criterion) {
+    wall_models(c);
     bench_case::<2>(c, "2d", 10_000, 200);
     bench_case::<2>(c, "2d", 100_000, 100);
     bench_case::<2>(c, "2d", 1_000_000, 20);
