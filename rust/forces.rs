@@ -310,7 +310,12 @@ impl<const D: usize> ForceModel<D> {
         }
         let pressure = match self.riemann {
             None => pressure::radial(pr_a, pr_b),
-            Some(riemann) => riemann.radial(pr_a * a.rho * a.rho, pr_b * b.rho * b.rho, a.rho, b.rho, v_ab_dot_r, pair.r2),
+            // Its dissipation acts between fluid particles: on a wall pair it
+            // would brake the flow along the wall (a Lobovsky front arrived late by 0.2 in T).
+            Some(riemann) => {
+                let v_ab_dot_r = if both_fluid { v_ab_dot_r } else { 0.0 };
+                riemann.radial(pr_a * a.rho * a.rho, pr_b * b.rho * b.rho, a.rho, b.rho, v_ab_dot_r, pair.r2)
+            }
         };
         let radial = viscosity.radial(v_ab_dot_r, pair.inv) + pressure;
         let mut acc = pair.r * (radial * pair.f);
