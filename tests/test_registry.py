@@ -25,6 +25,7 @@ TINY = {
     "couette": ["--dx", "1e-4"],
     "taylor-green": ["--n", "12"],
     "dam-break": ["--dx", "0.1"],
+    "lobovsky": ["--dx", "0.01"],
 }
 
 
@@ -42,8 +43,8 @@ def run_subparser(name):
     return scenes.choices[name]
 
 
-def test_the_registry_holds_the_six_cases():
-    assert set(REGISTRY) == {"dam-break", "still-tank", "free-fall", "poiseuille", "couette", "taylor-green"}
+def test_the_registry_holds_the_seven_cases():
+    assert set(REGISTRY) == {"dam-break", "still-tank", "free-fall", "poiseuille", "couette", "taylor-green", "lobovsky"}
     assert set(TINY) == set(REGISTRY), "give every case a tiny resolution here"
 
 

@@ -67,8 +67,8 @@ class SolverConfig:
     alpha: float = 0.1
     #: Monaghan artificial viscosity alpha on fluid-wall pairs (0: none, the default; DBC walls then hold the fluid by pressure alone) [-]; default 0.0; >= 0.
     wall_alpha: float = 0.0
-    #: Wall model: dynamic boundary particles (dbc), or their density from a ghost node mirrored into the fluid (mdbc, English et al. 2022; needs wall normals); default 'mdbc'; one of dbc, mdbc.
-    wall_model: Literal['dbc', 'mdbc'] = 'mdbc'
+    #: Wall model: dynamic boundary particles (dbc), or their density from a ghost node mirrored into the fluid (mdbc, English et al. 2022; needs wall normals); default 'dbc'; one of dbc, mdbc.
+    wall_model: Literal['dbc', 'mdbc'] = 'dbc'
     #: Pressure term: symmetric (Monaghan 1992), or with the low-dissipation Riemann pressure of Zhang, Hu & Adams (2017), which damps the acoustic spike of impacts; default 'symmetric'; one of symmetric, riemann.
     pressure_scheme: Literal['symmetric', 'riemann'] = 'symmetric'
     #: Laminar kinematic viscosity nu (Morris, Fox & Zhu 1997); 0 switches it off [m^2/s]; default 0.0; >= 0.

@@ -175,9 +175,6 @@ def tank_scene(
     lo = [-margin] * dim
     hi = [t + margin for t in tank[:-1]] + [max(tank[-1], height) + 2.0 * height]
     gravity = [0.0] * (dim - 1) + [-g]
-    # The tank's walls have normals from its geometry, so its scenes take
-    # the mDBC walls (docs/validation/walls.md has the measurements).
-    solver_options = {"wall_model": "mdbc", **solver_options}
     config = SolverConfig(h=h, spacing=dx, c0=c0, domain_lo=as_tuple(lo), domain_hi=as_tuple(hi), rho0=rho0, gamma=gamma,
                           gravity=as_tuple(gravity), **solver_options)
     params = dict(params or {}, dx=dx, h=h, h_over_dx=h_over_dx, c0=c0, rho0=rho0, g=g, wall_layers=layers,

@@ -47,7 +47,7 @@ def _channel(name: str, *, dx: float, gap: float, length: float, nu: float, body
         cfl = solver_options.get("cfl", SolverConfig.cfl)
         c0 = max(10.0 * u_max, 8.0 * cfl * nu / h)
     margin = (layers + 2) * dx
-    solver_options = {"alpha": 0.0, "diffusion": "molteni", "wall_model": "mdbc", **solver_options}
+    solver_options = {"alpha": 0.0, "diffusion": "molteni", **solver_options}
     config = SolverConfig(h=h, spacing=dx, c0=check_positive("c0", c0), domain_lo=(0.0, -margin), domain_hi=(length, gap + margin),
                           periodic=(True, False), rho0=rho0, gravity=(body_force, 0.0), viscosity=nu, **solver_options)
     params = dict(dx=dx, h=h, h_over_dx=h_over_dx, gap=gap, length=length, nu=nu, body_force=body_force, plate_speed=plate_speed,

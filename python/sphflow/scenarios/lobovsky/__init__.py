@@ -38,10 +38,13 @@ def lobovsky(
         rho0: rest density [kg/m^3] (the paper's water, 997).
         gamma: exponent of the Tait equation of state [-].
         g: gravity [m/s^2].
-        **solver_options: any other SolverConfig field (wall_model, alpha, ...).
+        **solver_options: any other SolverConfig field (alpha, ...); wall_model defaults to mdbc here.
 
     Returns a Scene with params height, width, tank_length and the derived settings.
     """
+    # mDBC walls: with DBC's gap the fluid never reaches the sensors' face
+    # (docs/validation/walls.md).
+    solver_options = {"wall_model": "mdbc", **solver_options}
     scene = tank_scene("lobovsky", dx=dx, column=[WIDTH, HEIGHT], tank=[TANK_LENGTH, tank_height], h_over_dx=h_over_dx, c0=c0,
                        rho0=rho0, gamma=gamma, g=g, solver_options=solver_options)
     built = scene.params["column"]
