@@ -29,6 +29,7 @@ TINY = {
     "sloshing": ["--dx", "0.02"],
     "spheric-test2": ["--dx", "0.08"],
     "mesh-obstacle": ["--dx", "0.05"],
+    "lobovsky": ["--dx", "0.01"],
 }
 
 
@@ -47,8 +48,8 @@ def run_subparser(name):
 
 
 def test_the_registry_holds_the_cases():
-    assert set(REGISTRY) == {"dam-break", "still-tank", "free-fall", "poiseuille", "couette", "taylor-green", "dam-break-obstacle",
-                             "sloshing", "spheric-test2", "mesh-obstacle"}
+    assert set(REGISTRY) == {"dam-break", "still-tank", "free-fall", "poiseuille", "couette", "taylor-green", "lobovsky",
+                             "dam-break-obstacle", "sloshing", "spheric-test2", "mesh-obstacle"}
     assert set(TINY) == set(REGISTRY), "give every case a tiny resolution here"
 
 
