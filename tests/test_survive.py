@@ -73,8 +73,9 @@ def test_ctrl_c_ends_a_run_with_a_frame_a_checkpoint_and_exit_130(tmp_path):
     frames = open_run(out)
     assert frames.times[-1] == pytest.approx(summary["t_end"]), "the last frame is the state at the interrupt"
     assert not list(out.rglob("*.tmp*"))
-    # The product target is 0.5 s; the bound allows for a loaded test machine.
-    assert waited < 2.0, f"{waited:.2f} s from SIGINT to exit"
+    # The product target is 0.5 s (measured 0.2 s with the machine loaded by
+    # two other jobs); the bound allows for a slower test machine.
+    assert waited < 1.0, f"{waited:.2f} s from SIGINT to exit"
 
 
 @pytest.mark.parametrize("threads", ["1", "2"])

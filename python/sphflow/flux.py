@@ -345,13 +345,13 @@ class ControlVolumeProbe:
         sample = self.cv.measure(state)
         self.series.append(replace(sample, t=float(t)))
 
-    def finish(self, out_dir: os.PathLike | str) -> dict[str, Any]:
+    def finish(self, out_dir: os.PathLike | str, charts: bool = True) -> dict[str, Any]:
         out = Path(out_dir)
         self.series.warn_if_never_covered()
         files = {}
         if self.series.samples:
             files["csv"] = str(self.series.write_csv(out / self.csv_name).name)
-            if self.chart_name:
+            if self.chart_name and charts:
                 files["chart"] = str(self.series.chart(out / self.chart_name, title=self.title).name)
         return {"flux": {**self.series.summary(), "files": files, "surface": repr(self.cv.surface),
                          "quadrature_points": len(self.cv.quadrature), "method": self.cv.method}}

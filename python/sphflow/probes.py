@@ -254,9 +254,10 @@ class _Probe:
         """The CSV's header: the column names with their units."""
         return ["t [s]"] + [f"{c} [{self.unit}]" for c in self.columns]
 
-    def flush(self, out_dir: os.PathLike | str, chart: bool = False) -> None:
+    def flush(self, out_dir: os.PathLike | str, chart: bool = False, periodic_chart: bool = True) -> None:
         """Write NAME.csv with every sample so far (atomically), and the
-        chart if ``chart`` or CHART_INTERVAL_S has passed since the last."""
+        chart if ``chart``, or if ``periodic_chart`` and CHART_INTERVAL_S has
+        passed since the last."""
         self.collect()
         out = Path(out_dir)
         with atomic_path(out / f"{self.name}.csv") as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
@@ -266,7 +267,7 @@ class _Probe:
             os.fsync(f.fileno())
         if self._chart_drawn is None:
             self._chart_drawn = time.monotonic()  # the first chart is due CHART_INTERVAL_S into the run
-        if chart or time.monotonic() - self._chart_drawn > CHART_INTERVAL_S:
+        if chart or (periodic_chart and time.monotonic() - self._chart_drawn > CHART_INTERVAL_S):
             t, v = self.table()
             self._chart(out / f"{self.name}.png", t, v)
             self._chart_drawn = time.monotonic()
@@ -288,9 +289,9 @@ class _Probe:
                 self.values.append(np.array([float(x) for x in row[1:]]))
                 self._lines.append(",".join(row) + "\n")
 
-    def finish(self, out_dir: os.PathLike | str) -> dict[str, Any]:
-        """Write NAME.csv and NAME.png; the summary entry {NAME: {...}}."""
-        self.flush(out_dir, chart=True)
+    def finish(self, out_dir: os.PathLike | str, charts: bool = True) -> dict[str, Any]:
+        """Write NAME.csv and (if ``charts``) NAME.png; the summary entry {NAME: {...}}."""
+        self.flush(out_dir, chart=charts, periodic_chart=charts)
         t, v = self.table()
         entry: dict[str, Any] = {"kind": type(self).__name__, "samples": len(t), "columns": self.columns, "unit": self.unit,
                                  "files": {"csv": f"{self.name}.csv", "chart": f"{self.name}.png"}, "spec": self.spec()}

@@ -9,6 +9,7 @@ records the status and the error, and checkpoint.npz lets ``resume`` go on.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import numbers
@@ -45,8 +46,10 @@ class Probe(Protocol):
 
     def sample(self, t: float, sim: Simulation) -> None: ...
 
-    def finish(self, out_dir: Path) -> dict[str, Any]:
-        """Write the probe's files; return entries for summary.json."""
+    def finish(self, out_dir: Path, charts: bool = True) -> dict[str, Any]:
+        """Write the probe's files (its charts only if ``charts``: a run
+        stopped by Ctrl-C writes data, not pictures, to exit at once);
+        return entries for summary.json."""
         ...
 
 
@@ -414,7 +417,7 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
                 bar.close()
             result = summary(status, error)
             for probe in probes:
-                entries = _best_effort(lambda: probe.finish(out))
+                entries = _best_effort(lambda: _finish(probe, out, charts=status != "interrupted"))
                 result.update(entries or {})
             if picture and frames.entries and status in ("completed", "diverged"):
                 renderer = _best_effort(lambda: final_picture(out, frames.entries, sim.config.to_dict(), info["scene"]))
@@ -422,6 +425,14 @@ def _drive(info: dict[str, Any], sim: Simulation, frames: "FrameSeries", plan: d
                     result["final_png_renderer"] = renderer
             _best_effort(lambda: write_json(out / "summary.json", result))
     return result
+
+
+def _finish(probe: Any, out: Path, charts: bool) -> Any:
+    """``probe.finish(out)``, without its charts where it can leave them out
+    (a probe of your own may take ``out`` alone)."""
+    if "charts" in inspect.signature(probe.finish).parameters:
+        return probe.finish(out, charts=charts)
+    return probe.finish(out)
 
 
 def _best_effort(write: Callable[[], Any]) -> Any:

@@ -158,7 +158,7 @@ class ProfileProbe:
         error = profile_error(self.scene, self.kind, t, sim.positions()[self.fluid], sim.velocities()[self.fluid, 0])
         self.last = {"t": t, "tau": t / self.scene.params["time_scale"], "max_error": error}
 
-    def finish(self, out_dir: Path) -> dict[str, Any]:
+    def finish(self, out_dir: Path, charts: bool = True) -> dict[str, Any]:
         return {"profile": self.last}
 
 

@@ -105,7 +105,7 @@ class RestProbe:
         error, _ = pressure_profile_error(self.scene, x, sim.pressures()[self.fluid])
         self.last = {"t": t, "pressure_profile_error": error, "kinetic_energy": ke}
 
-    def finish(self, out_dir: Path) -> dict[str, Any]:
+    def finish(self, out_dir: Path, charts: bool = True) -> dict[str, Any]:
         return {"rest": self.last}
 
 

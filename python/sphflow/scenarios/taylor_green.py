@@ -132,7 +132,7 @@ class DecayProbe:
         self.t.append(t)
         self.ke.append(kinetic_energy(sim.masses(), sim.velocities()))
 
-    def finish(self, out_dir: Path) -> dict[str, Any]:
+    def finish(self, out_dir: Path, charts: bool = True) -> dict[str, Any]:
         if len(self.t) < 2 or self.ke[0] <= 0:
             return {"decay": {"no_comparison": "fewer than two samples of the kinetic energy"}}
         ke, rate = fitted_rate(np.array(self.t), np.array(self.ke))

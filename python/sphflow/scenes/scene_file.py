@@ -263,8 +263,8 @@ class _Named:
     def sample(self, t: float, sim) -> None:
         self.probe.sample(t, sim)
 
-    def finish(self, out_dir) -> dict[str, Any]:
-        return {self.name: self.probe.finish(out_dir)["flux"]}
+    def finish(self, out_dir, charts: bool = True) -> dict[str, Any]:
+        return {self.name: self.probe.finish(out_dir, charts)["flux"]}
 
 
 def load_scene_file(path: os.PathLike | str) -> SceneFile:

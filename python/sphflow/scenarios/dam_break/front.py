@@ -195,7 +195,7 @@ class SurgeFrontProbe:
                           "T": d["T"], "Z_ref": d["Z_ref"], "Z_sim": d["Z_sim"], "deviation": d["deviation"]}
         return {"reference": f"Martin & Moyce (1952), Table 2 ({source}), n^2 = {ref_n2:g}", "T_max": T_max, **out}
 
-    def finish(self, out_dir: Path) -> dict[str, Any]:
+    def finish(self, out_dir: Path, charts: bool = True) -> dict[str, Any]:
         t, x, T, Z = self.series()
         with atomic_path(Path(out_dir) / "front.csv") as tmp, open(tmp, "w", newline="") as f:
             w = csv.writer(f)
@@ -204,10 +204,11 @@ class SurgeFrontProbe:
         reason = self.no_comparison_reason()
         title = f"Dam break surge front (a = {self.width:g} m, n$^2$ = {self.n2:.4g}, dx = {self.dx:g} m)"
         # "Reaches the wall": within 2 dx of it, as the wall particles keep the fluid about 1.3 dx off.
-        front_chart(T, Z, Path(out_dir) / "front.png", title=title if reason is None else title + "\nno experiment of this shape",
-                    reference=None if reason is not None else self.reference[1], z_wall=(self.tank_length - 2 * self.dx) / self.width)
+        if charts:
+            front_chart(T, Z, Path(out_dir) / "front.png", title=title if reason is None else title + "\nno experiment of this shape",
+                        reference=None if reason is not None else self.reference[1], z_wall=(self.tank_length - 2 * self.dx) / self.width)
         if reason is not None:
-            self._lines = [reason + "; front.csv and front.png written"]
+            self._lines = [reason + ("; front.csv and front.png written" if charts else "; front.csv written")]
             return {"front": {"n2": self.n2, "no_comparison": reason}}
         front = self.deviations()
         self._lines = [f"surge front vs Martin & Moyce (n^2 = {self.reference[0]:g}, T <= {front['T_max']}): max deviation "
