@@ -19,6 +19,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sphflow
@@ -453,3 +454,69 @@ def test_a_scene_file_sweep_from_python_refuses_bad_arguments_by_name(tmp_path):
         with pytest.raises(kind, match=message if "probes" in kwargs else re.escape(message)):
             sphflow.sweep(scene_file, out_dir=tmp_path / "x", progress=False, **kwargs)
     assert not (tmp_path / "x").exists()
+
+
+def _strip_wall_times(row: dict) -> dict:
+    """A validation row without its wall time (and the value of a timing row)."""
+    row = {k: v for k, v in row.items() if k != "wall_s"}
+    if row["metric"] == "particle-steps per second":
+        row.pop("value")
+    return row
+
+
+def test_validate_runs_a_group_s_runs_as_tasks_of_a_separately_started_scheduler_and_gives_its_rows(tmp_path, dask_processes):
+    from sphflow.validation import CASES
+
+    address, client = dask_processes
+    out = tmp_path / "validation"
+    done = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--only", "conservation", "--quick", "--scheduler", address,
+                           "--out", str(out)], capture_output=True, text=True, timeout=90)
+    assert done.returncode == 0, done.stderr
+    # Each of the group's two runs was one task, run by a worker of that
+    # scheduler into its own directory, its result read back from there.
+    study = out / "sweeps" / "conservation"
+    tasks = json.loads((study / "tasks.json").read_text())
+    assert tasks["scheduler"] == address and tasks["reused"] == 0
+    assert [r["label"] for r in tasks["rows"]] == ["mass", "momentum"] and {r["status"] for r in tasks["rows"]} == {"completed"}
+    worker_pids = set(client.run(os.getpid).values())
+    assert {int(r["worker"].rsplit(":", 1)[1]) for r in tasks["rows"]} <= worker_pids
+    for r in tasks["rows"]:
+        assert (study / "runs" / r["key"] / "result.json").is_file()
+    # The rows of the report are those of the group called directly (on a
+    # LocalCluster of its own), bit for bit but for the wall times.
+    reported = json.loads((out / "results.json").read_text())["results"]
+    direct = CASES["conservation"](tmp_path / "direct", True)
+    assert len(reported) == len(direct) == 2
+    assert [_strip_wall_times(r) for r in reported] == [_strip_wall_times(r.to_dict()) for r in direct]
+
+
+def test_calls_on_the_engine_come_back_bit_for_bit_skip_when_complete_and_record_a_failure(tmp_path):
+    from sphflow.studies import Call, local_cluster, run_calls
+    from sphflow.studies.calls import decode, encode
+    from sphflow.validation.conservation import mass_run, momentum_run
+
+    # What a call returns reads back as it was: NaN, infinities, arrays of any
+    # dtype and shape, tuples, keys that are not strings, doubles to the last bit.
+    value = {"a": np.array([[0.1, np.nan], [np.inf, -1e-300]]), "k": np.arange(3, dtype=np.int32), 1: (0.1 + 0.2, float("-inf")),
+             "s": [np.float64(1 / 3), True, None, "x"]}
+    back = decode(json.loads(json.dumps(encode(value))))
+    assert back.keys() == value.keys() and back[1] == value[1] and back["s"] == value["s"]
+    for name in ("a", "k"):
+        assert back[name].dtype == value[name].dtype and back[name].tobytes() == value[name].tobytes()
+    with pytest.raises(TypeError, match=r"value\['p'\]: PosixPath has no JSON form"):
+        encode({"p": tmp_path})
+    for bad, kind, message in ((lambda: None, ValueError, "not a module-level function"),
+                               ("sphflow.validation.conservation:nope", ValueError, "cannot be imported"),
+                               (momentum_run, ValueError, "'threads' is the engine's to give")):
+        with pytest.raises(kind, match=message):
+            Call(bad, {"n": 8, "steps": 10, "threads": 1} if bad is momentum_run else {})
+    calls = [Call(momentum_run, {"n": 12, "steps": 20}, "box"), Call(mass_run, {"dx": -1.0, "t_end": 0.1}, "a bad spacing")]
+    direct = momentum_run(n=12, steps=20, threads=None, run_dir=tmp_path)
+    with local_cluster(workers=2, threads_per_run=1) as address:
+        first = run_calls(calls, tmp_path / "study", scheduler=address, progress=False)
+        again = run_calls(calls, tmp_path / "study", scheduler=address, progress=False)
+    assert [r["status"] for r in first.rows] == ["completed", "failed"]
+    assert "ValueError" in first.rows[1]["error"] and "dx" in first.rows[1]["error"] and first.values[1] is None
+    assert first.values[0]["drift"] == direct["drift"]
+    # The completed call is reused; the failed one was not written as complete and runs again.
+    assert again.reused == 1 and again.values[0] == first.values[0] and again.rows[1]["status"] == "failed"

@@ -1,22 +1,26 @@
 """The validation cases (issue: accuracy against analytic solutions and
 experiment, and where methods fail) at CI resolutions: every bound the report
-states is asserted here."""
+states is asserted here. Every group runs its runs as tasks on the sweep
+engine; here, as in `sphflow validate`, on one LocalCluster that the groups
+share (tests/test_sweep.py calls a group on a cluster of its own too)."""
 
 import json
 
 import pytest
 
+from sphflow.studies.engine import available_cores, local_cluster
 from sphflow.validation import CASES, run_all, write_report
 
-
-#: The groups that run as sweeps (a LocalCluster of worker processes, as
-#: `sphflow validate` does): their start costs about 10 s more than the runs
-#: themselves on a loaded 2-core machine.
-ON_THE_SWEEP_ENGINE = ("taylor_green", "dam_break", "channel_flows")
+#: Per group, its cluster's start included for the first: a group's runs take
+#: up to about 40 s on a loaded 2-core machine.
+GROUP_TIMEOUT = 180
 
 
-def _group(name):
-    return pytest.param(name, marks=pytest.mark.timeout(120)) if name in ON_THE_SWEEP_ENGINE else name
+@pytest.fixture(scope="module")
+def engine():
+    """The address of a LocalCluster of a worker per core, a thread per run."""
+    with local_cluster(workers=available_cores(), threads_per_run=1) as address:
+        yield address
 
 
 #: tests/test_spheric_test2.py makes the same quick 3D run (minutes on two
@@ -27,9 +31,10 @@ ASSERTED_ELSEWHERE = ("spheric_test2",)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("group", [_group(name) for name in CASES if name not in ASSERTED_ELSEWHERE])
-def test_validation_case(group, tmp_path):
-    results = CASES[group](tmp_path, True)
+@pytest.mark.timeout(GROUP_TIMEOUT)
+@pytest.mark.parametrize("group", [name for name in CASES if name not in ASSERTED_ELSEWHERE])
+def test_validation_case(group, tmp_path, engine):
+    results = CASES[group](tmp_path, True, scheduler=engine, threads_per_run=1)
     assert results, "a case group must produce rows"
     for r in results:
         print(r)
@@ -40,8 +45,9 @@ def test_validation_case(group, tmp_path):
             assert (tmp_path / r.chart).stat().st_size > 10_000, r.chart
 
 
-def test_report_has_the_table_and_the_charts(tmp_path):
-    results = run_all(tmp_path, quick=True, only=["conservation"], progress=False)
+@pytest.mark.timeout(GROUP_TIMEOUT)
+def test_report_has_the_table_and_the_charts(tmp_path, engine):
+    results = run_all(tmp_path, quick=True, only=["conservation"], progress=False, scheduler=engine)
     results[0].chart = "some_chart.png"
     write_report(results, tmp_path, quick=True)
     report = (tmp_path / "report.md").read_text()
@@ -56,3 +62,30 @@ def test_unknown_case_is_an_error(tmp_path):
     with pytest.raises(ValueError, match="unknown validation case"):
         run_all(tmp_path, quick=True, only=["nope"], progress=False)
     assert write_report([], tmp_path, True).exists()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(90)
+def test_bad_engine_options_of_validate_give_one_clear_line(tmp_path):
+    import socket
+    import subprocess
+    import sys
+
+    from sphflow.studies.engine import CONNECT_TIMEOUT_S
+
+    # a port on loopback that nothing listens on: the one a socket was just given and let go
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    cores = available_cores()
+    for args, message in ((["--workers", "0"], "workers: must be a whole number of at least 1, got 0"),
+                          (["--threads-per-run", str(cores + 1)], f"threads_per_run: {cores + 1} is more than the {cores} cores here"),
+                          (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "workers: a scheduler given by address has the workers"),
+                          (["--scheduler", f"tcp://127.0.0.1:{port}"], f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port} within")):
+        done = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--quick", "--only", "conservation", "--out",
+                               str(tmp_path / "x"), *args], capture_output=True, text=True, timeout=CONNECT_TIMEOUT_S + 25)
+        assert done.returncode == 2, done.stderr
+        assert done.stderr.count("\n") == 1 and done.stderr.startswith("sphflow: error: ") and message in done.stderr, done.stderr
+    help_text = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--help"], capture_output=True, text=True).stdout
+    for option in ("--scheduler ADDRESS", "--workers WORKERS", "--threads-per-run THREADS_PER_RUN"):
+        assert option in help_text

@@ -187,6 +187,11 @@ def _parser() -> argparse.ArgumentParser:
     validate_parser.add_argument("--quick", action="store_true", help="CI resolutions instead of the report's (default: the report's)")
     validate_parser.add_argument("--out", type=Path, default=Path("runs") / "validation", help="output directory (default runs/validation)")
     validate_parser.add_argument("--only", nargs="+", metavar="CASE", help="run only these case groups (default: all)")
+    validate_parser.add_argument("--scheduler", metavar="ADDRESS", help="run every group's runs on a running Dask scheduler, e.g. "
+                                 "tcp://10.0.0.5:8786 (default: a LocalCluster here, shared by the groups)")
+    validate_parser.add_argument("--workers", type=int, help="LocalCluster workers [-] (default: cores / threads per run)")
+    validate_parser.add_argument("--threads-per-run", type=int, help="core threads of each run [-] (default 1, or cores / workers; "
+                                 "the results do not depend on it)")
     _add_sweep_parser(commands)
     return parser
 
@@ -246,7 +251,12 @@ def _scenes(args: argparse.Namespace) -> int:
 def _validate(args: argparse.Namespace) -> int:
     from .validation import run_all
 
-    results = run_all(args.out, quick=args.quick, only=args.only)
+    try:
+        results = run_all(args.out, quick=args.quick, only=args.only, scheduler=args.scheduler, workers=args.workers,
+                          threads_per_run=args.threads_per_run)
+    except ConnectionError as err:
+        print(f"sphflow: error: {err}", file=sys.stderr)
+        return 2
     failed = [r for r in results if r.passed is False]
     print(f"sphflow validate: {len(results) - len(failed)} of {len(results)} rows pass or report; report in {args.out / 'report.md'}",
           file=sys.stderr)

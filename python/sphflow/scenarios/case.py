@@ -17,7 +17,6 @@ import re
 import types
 import typing
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Optional, Union
 
 if TYPE_CHECKING:
@@ -58,12 +57,15 @@ class Parameter:
 
 @dataclass(frozen=True)
 class ValidationGroup:
-    """Rows of the validation report: ``run(out_dir, quick)`` returns them
-    (and writes its charts into out_dir). ``name`` is the group's name in
-    ``sphflow validate --only``; cases sharing a chart share a group."""
+    """Rows of the validation report: ``run(out_dir, quick, *,
+    scheduler=None, threads_per_run=None)`` returns them (and writes its
+    charts into out_dir), its runs tasks on the sweep engine (the Dask
+    scheduler at ``scheduler``, or a LocalCluster of its own). ``name`` is
+    the group's name in ``sphflow validate --only``; cases sharing a chart
+    share a group."""
 
     name: str
-    run: Callable[[Path, bool], "list[CaseResult]"]
+    run: Callable[..., "list[CaseResult]"]
 
 
 def _no_probes(scene: "Scene") -> "list[Probe]":

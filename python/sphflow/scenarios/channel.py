@@ -196,7 +196,7 @@ def validation_probes(scene: Scene) -> list:
     return [ProfilesProbe(scene, scene.name)]
 
 
-def profile_runs(out: Path, kind: str, ns, scheduler: Optional[str] = None) -> dict[int, dict[str, Any]]:
+def profile_runs(out: Path, kind: str, ns, scheduler: Optional[str] = None, threads_per_run: int = 1) -> dict[int, dict[str, Any]]:
     """The start-up flow ``kind`` with n particles across the gap for each n,
     as one study on the sweep engine (out/sweeps/KIND, cleared first: a
     validation measures the code as it is): {n: {"errors": {label: max
@@ -209,7 +209,7 @@ def profile_runs(out: Path, kind: str, ns, scheduler: Optional[str] = None) -> d
     shutil.rmtree(where, ignore_errors=True)
     ns = sorted(set(ns))
     result = sweep(kind, points=[{"dx": 1e-3 / n} for n in ns], t_end=1.0, n_frames=5, out_dir=where, probes=validation_probes,
-                   scheduler=scheduler, threads_per_run=1, progress=False)
+                   scheduler=scheduler, threads_per_run=threads_per_run, progress=False)
     runs = {}
     for n, row in zip(ns, result.rows):
         if row["status"] != "completed":
@@ -224,8 +224,9 @@ def profile_runs(out: Path, kind: str, ns, scheduler: Optional[str] = None) -> d
     return runs
 
 
-def validate(out: Path, quick: bool) -> list:
-    """The channel flows' rows of the validation report and channel_flows.png."""
+def validate(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list:
+    """The channel flows' rows of the validation report and channel_flows.png
+    (``scheduler``, ``threads_per_run``: a shared cluster's, sphflow.validation.tasks)."""
     # Imported when run: sphflow.validation imports the registry.
     from ..validation.common import observed_order, pyplot
     from ..validation.result import CaseResult
@@ -233,12 +234,17 @@ def validate(out: Path, quick: bool) -> list:
     results = []
     n_main = 40
     ns = (10, 20, 40) if quick else (20, 40, 80)
+    from contextlib import nullcontext
+
     from ..studies.engine import local_cluster
 
     # Each flow's runs are one study on the sweep engine (the main resolution
-    # is one of the study's), both on one LocalCluster, started once.
-    with local_cluster(n_runs=len(set(ns + (n_main,)))) as address:
-        runs = {kind: profile_runs(out, kind, ns + (n_main,) if kind == "poiseuille" else (n_main,), address)
+    # is one of the study's), both on the shared cluster, or on one
+    # LocalCluster of the group's own, started once.
+    engine = nullcontext(scheduler) if scheduler is not None else local_cluster(n_runs=len(set(ns + (n_main,))),
+                                                                              threads_per_run=threads_per_run)
+    with engine as address:
+        runs = {kind: profile_runs(out, kind, ns + (n_main,) if kind == "poiseuille" else (n_main,), address, threads_per_run or 1)
                 for kind in ("poiseuille", "couette")}
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), dpi=110)

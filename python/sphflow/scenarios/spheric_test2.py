@@ -107,10 +107,10 @@ def gauges(scene: Scene) -> list:
     return [level_probe(scene), pressure_probe(scene)]
 
 
-def _validate(out, quick):
+def _validate(out, quick, **engine):
     from .spheric_test2_validation import run
 
-    return run(out, quick)
+    return run(out, quick, **engine)
 
 
 CASE = Case(

@@ -135,18 +135,20 @@ class Record:
 SAVE_EVERY = 0.1
 
 
-def record(dx: float, t_end: float, checkpoint: Optional[Path] = None, **settings: Any) -> Record:
+def record(dx: float, t_end: float, checkpoint: Optional[Path] = None, *, threads: Optional[int] = None, **settings: Any) -> Record:
     """Run the case at spacing ``dx`` [m] to ``t_end`` [s] with the probes
-    sampled live inside the core's step loop; with ``checkpoint`` (a .npz
-    path) the record so far is saved every SAVE_EVERY of simulated time. A
-    run that diverges returns its record up to there, the error in ``diverged``."""
+    sampled live inside the core's step loop, on ``threads`` core threads
+    (default all; the record does not depend on it); with ``checkpoint`` (a
+    .npz path) the record so far is saved every SAVE_EVERY of simulated
+    time. A run that diverges returns its record up to there, the error in
+    ``diverged``."""
     from ..simulation import DivergenceError
 
     # mDBC unless asked otherwise: under DBC the fluid keeps about 1.3 dx off
     # the box and P1, P3 and P4 read dry (the full report runs both).
     settings.setdefault("wall_model", "mdbc")
     scene = spheric_test2(dx=dx, **settings)
-    sim = scene.simulation()
+    sim = scene.simulation(threads=threads)
     pressures, levels = pressure_probe(scene, rate=math.inf), level_probe(scene, rate=LEVEL_HZ)
     pressures.attach(sim)
     levels.attach(sim)
@@ -349,23 +351,34 @@ def truncated(rec: Record, t_end: float) -> Record:
                   rec.wall_s * steps / max(len(rec.t_p), 1), rec.settings, t_end, "")
 
 
-def run(out: Path, quick: bool) -> list[CaseResult]:
+def record_run(*, dx: float, t_end: float, settings: dict[str, Any], threads: Optional[int] = None, run_dir: Path) -> dict[str, Any]:
+    """:func:`record` as one task on the sweep engine: the record (its fields
+    by name), checkpointed to ``run_dir``/record.npz as it goes."""
+    from dataclasses import asdict
+
+    return asdict(record(dx, t_end, checkpoint=Path(run_dir) / "record.npz", threads=threads, **settings))
+
+
+def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list[CaseResult]:
     """The group's rows: the default (mDBC) at the quick or the full
     resolution, bounded; in the full report also DBC walls at the same
     spacing to COMPARE_END beside the mDBC run's first COMPARE_END,
-    reported (the wall model's measurement). Each run's record is kept as
-    spheric_test2_*.npz in ``out`` (:func:`rows_from` reads them again)."""
+    reported (the wall model's measurement). Each run is one task on the
+    sweep engine (``scheduler``, ``threads_per_run``: a shared cluster's,
+    sphflow.validation.tasks); its record is kept as spheric_test2_*.npz in
+    ``out`` (:func:`rows_from` reads them again)."""
+    from ..studies.calls import Call
+    from ..validation.tasks import run_tasks
+
     out = Path(out)
     dx, t_end = QUICK if quick else FULL
-    path = out / f"spheric_test2_mdbc_dx{dx:.4g}.npz"
-    rec = record(dx, t_end, checkpoint=path)
-    save(rec, path)
-    dbc = None
+    calls = [Call(record_run, {"dx": dx, "t_end": t_end, "settings": {}}, "mdbc")]
     if not quick:
-        path = out / f"spheric_test2_dbc_dx{dx:.4g}.npz"
-        dbc = record(dx, COMPARE_END, checkpoint=path, wall_model="dbc")
-        save(dbc, path)
-    return rows_from(out, rec, dbc, QUICK_BOUNDED if quick else FULL_BOUNDED)
+        calls.append(Call(record_run, {"dx": dx, "t_end": COMPARE_END, "settings": {"wall_model": "dbc"}}, "dbc"))
+    records = [Record(**r) for r in run_tasks("spheric_test2", out, calls, scheduler=scheduler, threads_per_run=threads_per_run)]
+    for rec in records:
+        save(rec, out / f"spheric_test2_{rec.settings['wall_model']}_dx{dx:.4g}.npz")
+    return rows_from(out, records[0], records[1] if len(records) > 1 else None, QUICK_BOUNDED if quick else FULL_BOUNDED)
 
 
 def rows_from(out: Path, rec: Record, dbc: Optional[Record] = None, bounded: frozenset = FULL_BOUNDED) -> list[CaseResult]:

@@ -117,16 +117,17 @@ def _errors(summary: dict[str, Any]) -> dict[str, float]:
             if rest.get(key) is not None and np.isfinite(rest[key])}
 
 
-def validate(out: Path, quick: bool) -> list:
-    """The still tank's rows of the validation report and still_tank.png."""
-    # Imported when run: sphflow.validation imports the registry.
-    from ..validation.common import layer_means, pyplot, stopwatch
-    from ..validation.result import CaseResult
+def rest_run(*, dx: float, settle: float, measure_steps: int, threads: Optional[int] = None, run_dir: Optional[Path] = None) -> dict[str, Any]:
+    """The validation's run (one task on the sweep engine: run_dir unused):
+    the tank at ``dx`` [m] settled for ``settle`` [s], then the kinetic
+    energy KE / (M g H / 2) every 0.02 s over ``measure_steps`` more steps,
+    and the pressure profile at the end (:func:`pressure_profile_error`):
+    t, ke, profile_error, y, pressure, exact, surface, wall_s."""
+    from ..validation.common import stopwatch
 
-    dx, settle, measure_steps = (0.025, 5.0, 8000) if quick else (0.02, 6.0, 20000)
     with stopwatch() as elapsed:
         scene = still_tank(dx=dx, length=1.0, depth=DEPTH)
-        sim = scene.simulation()
+        sim = scene.simulation(threads=threads)
         fluid = scene.kinds == FLUID
         p = scene.params
         mass = sim.masses()[fluid]
@@ -140,7 +141,25 @@ def validate(out: Path, quick: bool) -> list:
             t.append(sim.time)
             ke.append(0.5 * np.sum(mass * np.einsum("ij,ij->i", v, v)) / pe_scale)
         profile_error, (y, pressure, exact, surface) = pressure_profile_error(scene, sim.positions()[fluid], sim.pressures()[fluid])
-        wall = elapsed()
+        return {"t": t, "ke": ke, "profile_error": profile_error, "y": y, "pressure": pressure, "exact": exact, "surface": surface,
+                "wall_s": elapsed()}
+
+
+def validate(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list:
+    """The still tank's rows of the validation report and still_tank.png:
+    its run one task on the sweep engine (``scheduler``, ``threads_per_run``:
+    a shared cluster's, sphflow.validation.tasks)."""
+    # Imported when run: sphflow.validation imports the registry.
+    from ..studies.calls import Call
+    from ..validation.common import pyplot
+    from ..validation.result import CaseResult
+    from ..validation.tasks import run_tasks
+
+    dx, settle, measure_steps = (0.025, 5.0, 8000) if quick else (0.02, 6.0, 20000)
+    r, = run_tasks("still_tank", out, [Call(rest_run, {"dx": dx, "settle": settle, "measure_steps": measure_steps})],
+                   scheduler=scheduler, threads_per_run=threads_per_run)
+    t, ke, profile_error, wall = r["t"], r["ke"], r["profile_error"], r["wall_s"]
+    y, pressure, exact, surface = r["y"], r["pressure"], r["exact"], r["surface"]
 
     plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), dpi=110)

@@ -146,17 +146,20 @@ def _errors(summary: dict[str, Any]) -> dict[str, float]:
     return {} if error is None else {"decay_rate": float(error)}
 
 
-def _decays(out: Path, points: list[dict[str, Any]]) -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
+def _decays(out: Path, points: list[dict[str, Any]], scheduler: Optional[str] = None,
+            threads_per_run: Optional[int] = None) -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
     """(t, KE/KE0, fitted rate, exact rate, wall time [s]) of each point (taylor_green
     keywords), run as one sweep into out/sweeps/taylor_green (cleared first:
-    a validation measures the code as it is, never reuses older runs)."""
+    a validation measures the code as it is, never reuses older runs), on
+    ``scheduler`` (a shared cluster's address) or a LocalCluster of its own."""
     import shutil
 
     from ..studies import sweep
 
     where = out / "sweeps" / "taylor_green"
     shutil.rmtree(where, ignore_errors=True)
-    result = sweep("taylor-green", points=points, t_end=T_END, n_frames=(DECAY_SAMPLES - 1) // 4, out_dir=where, progress=False)
+    result = sweep("taylor-green", points=points, t_end=T_END, n_frames=(DECAY_SAMPLES - 1) // 4, out_dir=where, progress=False,
+                   scheduler=scheduler, threads_per_run=threads_per_run)
     decays = []
     for row in result.rows:
         if row["status"] != "completed":
@@ -166,8 +169,9 @@ def _decays(out: Path, points: list[dict[str, Any]]) -> list[tuple[np.ndarray, n
     return decays
 
 
-def validate(out: Path, quick: bool) -> list:
-    """The vortex's rows of the validation report and taylor_green.png."""
+def validate(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list:
+    """The vortex's rows of the validation report and taylor_green.png
+    (``scheduler``, ``threads_per_run``: a shared cluster's, sphflow.validation.tasks)."""
     # Imported when run: sphflow.validation imports the registry.
     from ..validation.common import observed_order, pyplot
     from ..validation.result import CaseResult
@@ -176,7 +180,7 @@ def validate(out: Path, quick: bool) -> list:
     # Every run of the group is one study on the sweep engine (sphflow.sweep,
     # a LocalCluster): the runs of decay() (the same samples, the same
     # numbers), side by side on the cores.
-    decays = _decays(out, [{"n": n} for n in ns] + [{"n": 50, "shifting": 0.0}])
+    decays = _decays(out, [{"n": n} for n in ns] + [{"n": 50, "shifting": 0.0}], scheduler, threads_per_run)
     results, curves, errors = [], {}, []
     for n, (t, ke, rate, exact, wall) in zip(ns, decays):
         error = abs(rate - exact) / abs(exact)

@@ -6,7 +6,10 @@ any model setting of the solver), each run one Dask task writing
 ``DIR/runs/KEY`` (KEY a hash of its settings), and writes ``sweep.csv``,
 ``sweep.json``, the charts and ``report.md`` into DIR. Re-running skips the
 runs already complete there; a run that diverges is recorded as such; Ctrl-C
-leaves DIR as it is, to resume. A scene file studies itself:
+leaves DIR as it is, to resume. Runs that are not a case's ``sphflow run``
+(a simulation stepped by hand, a property check) are calls of module-level
+functions on the same engine: ``run_calls([Call("module:function", {...}),
+...], DIR)`` (sphflow.studies.calls). A scene file studies itself:
 ``sphflow.sweep("SCENE.toml")`` runs the points of its [sweep] table
 (names scene.KEY and solver.KEY; sphflow.scenes.sweep_table). See
 docs/scaling.md for clusters.
@@ -22,12 +25,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
-from .engine import execute, local_layout
+from .calls import Call, CallsResult, run_calls
+from .engine import execute, local_cluster, local_layout
 from .points import Point, cross_product, parse_param, plan, probes_name, resolve_case, sweepables
 from .results import convergence, convergence_chart, speed_accuracy_chart, write_report, write_tables
 from ..scenarios import Case
 
-__all__ = ["SweepResult", "sweep", "parse_param", "sweepables", "local_layout", "cross_product"]
+__all__ = ["SweepResult", "sweep", "parse_param", "sweepables", "local_layout", "local_cluster", "cross_product", "Call", "CallsResult",
+           "run_calls"]
 
 
 @dataclass

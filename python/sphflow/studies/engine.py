@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import threading
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -119,11 +120,53 @@ def local_cluster(workers: Optional[int] = None, threads_per_run: Optional[int] 
         yield client.scheduler.address
 
 
-def execute(points: Sequence[Point], runs_dir: Path, *, scheduler: Optional[str] = None, workers: Optional[int] = None,
+_turns = threading.local()
+
+
+@contextmanager
+def taking_turns(lock: Any) -> Iterator[None]:
+    """Studies in several threads of one process (the groups of ``sphflow
+    validate``), each holding ``lock`` while it runs Python (its charts and
+    tables: matplotlib's pyplot is not thread-safe) and letting go of it
+    while it waits for its tasks (:func:`execute`), so that the threads'
+    tasks share the cluster while their client-side work takes turns."""
+    _turns.lock = lock
+    lock.acquire()
+    try:
+        yield
+    finally:
+        lock.release()
+        _turns.lock = None
+
+
+@contextmanager
+def _waiting() -> Iterator[None]:
+    """The current thread's turn (:func:`taking_turns`) given up meanwhile."""
+    lock = getattr(_turns, "lock", None)
+    if lock is None:
+        yield
+        return
+    lock.release()
+    try:
+        yield
+    finally:
+        lock.acquire()
+
+
+def execute(points: Sequence[Any], runs_dir: Path, *, scheduler: Optional[str] = None, workers: Optional[int] = None,
             threads_per_run: Optional[int] = None, progress: bool = True,
-            on_result: Optional[Callable[[Point, dict[str, Any]], None]] = None) -> Outcome:
+            on_result: Optional[Callable[[Any, dict[str, Any]], None]] = None,
+            task: Callable[..., dict[str, Any]] = run_point,
+            lost: Callable[[Any, BaseException], dict[str, Any]] = lost_result) -> Outcome:
     """Run every point not already complete in ``runs_dir``; Ctrl-C cancels
-    what is running and returns what finished (``interrupted`` set)."""
+    what is running and returns what finished (``interrupted`` set).
+
+    points: each with ``key`` and ``as_dict()`` (a :class:`.points.Point`,
+        or a :class:`.calls.Call` with ``task`` = :func:`.calls.run_call`);
+    task: the module-level function that runs one, ``task(point.as_dict(),
+        key, run_dir, threads)`` on a worker; lost: the result of a point
+        whose task Dask gave up on.
+    """
     outcome = Outcome()
     todo = []
     for point in points:
@@ -138,14 +181,14 @@ def execute(points: Sequence[Point], runs_dir: Path, *, scheduler: Optional[str]
     from distributed import as_completed
     from tqdm import tqdm
 
-    with ExitStack() as stack:
+    with _waiting(), ExitStack() as stack:
         client, threads = connect(scheduler, workers, threads_per_run, len(todo), stack)
         # A fresh token per sweep: Dask would hand back a finished future of
         # the same key from an earlier sweep on a long-lived scheduler.
         token = secrets.token_hex(4)
         futures = {}
         for point in todo:
-            future = client.submit(run_point, _as_dict(point), point.key, str((runs_dir / point.key).resolve()), threads,
+            future = client.submit(task, point.as_dict(), point.key, str((runs_dir / point.key).resolve()), threads,
                                    key=f"sphflow-run-{point.key}-{token}", retries=1, pure=False)
             futures[future.key] = (future, point)
         bar = tqdm(total=len(points), initial=len(outcome.reused), unit="run", desc="sweep", disable=not progress)
@@ -156,7 +199,7 @@ def execute(points: Sequence[Point], runs_dir: Path, *, scheduler: Optional[str]
                 try:
                     result = future.result()
                 except Exception as err:  # a task Dask gave up on: recorded, and the sweep goes on
-                    result = lost_result(point, err)
+                    result = lost(point, err)
                 outcome.results[point.key] = result
                 bar.update(1)
                 if on_result is not None:

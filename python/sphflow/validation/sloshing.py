@@ -14,8 +14,9 @@ the first mode by a few percent over the run).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -24,8 +25,10 @@ from ..probes import WaterLevelGauge
 from ..scenarios.still_tank import still_tank
 from ..sloshing import natural_frequency, shake_table_response
 from ..state import FLUID, WALL, ParticleState
+from ..studies.calls import Call
 from .common import pyplot, stopwatch
 from .result import CaseResult
+from .tasks import run_tasks
 
 LENGTH, DEPTH, AMPLITUDE, FREQUENCY_RATIO = 1.0, 0.5, 0.01, 0.7
 #: Linear theory at A/L = 1% and eta/h ~ 4% leaves nonlinear terms of a few
@@ -48,14 +51,16 @@ class ShakeTableRun:
         return float(np.sqrt(np.mean((measured - theory) ** 2)) / np.sqrt(np.mean(theory**2)))
 
 
-def shake_table_run(dx: float, periods: float, wall_model: str = "mdbc", samples_per_period: int = 40) -> ShakeTableRun:
-    """The tank on the shake table at spacing ``dx`` for ``periods`` forcing periods."""
+def shake_table_run(dx: float, periods: float, wall_model: str = "mdbc", samples_per_period: int = 40,
+                    threads: Optional[int] = None) -> ShakeTableRun:
+    """The tank on the shake table at spacing ``dx`` for ``periods`` forcing
+    periods, on ``threads`` core threads (default all; the run does not depend on it)."""
     period = 2 * math.pi / (FREQUENCY_RATIO * natural_frequency(1, LENGTH, DEPTH))
     scene = still_tank(dx=dx, length=LENGTH, depth=DEPTH, wall_model=wall_model, alpha=0.02)
     scene.bodies = np.where(scene.kinds == WALL, 0, -1).astype(np.int32)
     table = SineTranslation(axis=0, amplitude=AMPLITUDE, period=period, phase=math.pi / 2)
     scene.motions = [table]
-    sim = scene.simulation()
+    sim = scene.simulation(threads=threads)
     fluid = scene.kinds == FLUID
     m = scene.masses[fluid]
     x0 = np.sum(m * scene.positions[fluid, 0]) / m.sum()
@@ -72,12 +77,26 @@ def shake_table_run(dx: float, periods: float, wall_model: str = "mdbc", samples
     return ShakeTableRun(times, np.array(shift), shift_theory, np.array(level), eta[:, 0], sim.n_steps)
 
 
-def run(out: Path, quick: bool) -> list[CaseResult]:
-    dx, periods = (0.025, 1.0) if quick else (0.0125, 2.0)
-    rows = []
+def shake_table_task(*, dx: float, periods: float, wall_model: str, threads: Optional[int] = None,
+                     run_dir: Optional[Path] = None) -> dict:
+    """:func:`shake_table_run` as one task on the sweep engine (run_dir
+    unused): its fields by name, and the run's wall time [s] as wall_s."""
     with stopwatch() as elapsed:
-        r = shake_table_run(dx, periods)
-        wall = elapsed()
+        r = shake_table_run(dx, periods, wall_model=wall_model, threads=threads)
+        return {**asdict(r), "wall_s": elapsed()}
+
+
+def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list[CaseResult]:
+    """The group's rows and sloshing.png: each run (mDBC; DBC too in the full
+    report) one task on the sweep engine (``scheduler``, ``threads_per_run``:
+    a shared cluster's, sphflow.validation.tasks)."""
+    dx, periods = (0.025, 1.0) if quick else (0.0125, 2.0)
+    models = ("mdbc",) if quick else ("mdbc", "dbc")
+    done = run_tasks("sloshing", out, [Call(shake_table_task, {"dx": dx, "periods": periods, "wall_model": m}, m) for m in models],
+                     scheduler=scheduler, threads_per_run=threads_per_run)
+    walls = [d.pop("wall_s") for d in done]
+    r, wall = ShakeTableRun(**done[0]), walls[0]
+    rows = []
     resolution = f"dx = {dx} m, {periods:g} forcing periods, {r.n_steps} steps"
     reference = "linear sloshing theory (Faltinsen & Timokha 2009, Ch. 5)"
     rows.append(CaseResult("shake table: fluid centre of mass", reference, "RMS error / RMS", r.rms_error(r.shift, r.shift_theory),
@@ -88,9 +107,7 @@ def run(out: Path, quick: bool) -> list[CaseResult]:
                            None, resolution, wall, kind="info"))
     runs = {"mDBC": r}
     if not quick:
-        with stopwatch() as elapsed:
-            dbc = shake_table_run(dx, periods, wall_model="dbc")
-            wall = elapsed()
+        dbc, wall = ShakeTableRun(**done[1]), walls[1]
         runs["DBC"] = dbc
         rows.append(CaseResult("shake table, DBC walls (their gap shortens the tank)", reference, "level RMS error / RMS",
                                dbc.rms_error(dbc.level, dbc.level_theory), None, resolution, wall, kind="info"))

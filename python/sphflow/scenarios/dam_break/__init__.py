@@ -69,11 +69,11 @@ def dam_break(
     return scene
 
 
-def _validate(out, quick):
+def _validate(out, quick, **engine):
     # Imported when run: sphflow.validation imports the registry.
     from .validation import run
 
-    return run(out, quick)
+    return run(out, quick, **engine)
 
 
 def _errors(summary: dict[str, Any]) -> dict[str, float]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -63,11 +64,12 @@ def validation_probes(scene) -> list:
     return [ColumnProbe(scene)]
 
 
-def run_all(out: Path, spacings) -> dict:
+def run_all(out: Path, spacings, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> dict:
     """The runs at ``spacings``, as one study on the sweep engine
     (out/sweeps/dam_break, cleared first: a validation measures the code as
-    it is): {dx: the observables in Martin & Moyce's variables, particles,
-    steps, elapsed seconds}."""
+    it is), on ``scheduler`` (a shared cluster's address) or a LocalCluster
+    of its own: {dx: the observables in Martin & Moyce's variables,
+    particles, steps, elapsed seconds}."""
     import shutil
 
     from ...studies import sweep
@@ -75,9 +77,12 @@ def run_all(out: Path, spacings) -> dict:
 
     where = out / "sweeps" / "dam_break"
     shutil.rmtree(where, ignore_errors=True)
-    # The finest run costs most of the study: one worker on every core, the runs one after another.
+    # On a cluster of its own: the finest run costs most of the study, so one
+    # worker on every core, the runs one after another.
+    layout = {"scheduler": scheduler, "threads_per_run": threads_per_run or 1} if scheduler is not None else \
+        {"workers": 1, "threads_per_run": threads_per_run or available_cores()}
     result = sweep("dam-break", points=[{"dx": dx} for dx in spacings], t_end=T_RUN, n_frames=FRAMES, out_dir=where,
-                   probes=validation_probes, workers=1, threads_per_run=available_cores(), progress=False)
+                   probes=validation_probes, progress=False, **layout)
     runs = {}
     for dx, row in zip(spacings, result.rows):
         if row["status"] != "completed":
@@ -94,14 +99,14 @@ def run_all(out: Path, spacings) -> dict:
     return runs
 
 
-def run(out: Path, quick: bool) -> list[CaseResult]:
+def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list[CaseResult]:
     spacings = (0.025,) if quick else (0.04, 0.02, 0.01)
     T_ref, Z_ref = martin_moyce_front()
     tau_ref, H_ref = martin_moyce_height()
     # The gate shift is 0.175 in T = n t sqrt(g/a); in tau = t sqrt(g/a) it is 0.175 / n.
     tau_shift = GATE_SHIFT_T / math.sqrt(2.0)
     results = []
-    runs = run_all(out, spacings)
+    runs = run_all(out, spacings, scheduler, threads_per_run)
     for dx, r in runs.items():
         wall = r["wall"]
         res = f"dx = {dx} m ({round(1.0 / dx)} across), {r['n']} particles"

@@ -58,10 +58,10 @@ def _probes(scene: Scene):
     return lobovsky_probes(scene)
 
 
-def _validate(out, quick):
+def _validate(out, quick, **engine):
     from .validation import run
 
-    return run(out, quick)
+    return run(out, quick, **engine)
 
 
 CASE = Case(

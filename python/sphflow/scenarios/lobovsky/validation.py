@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -39,9 +39,14 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
 ]
 
 
-def run_one(dx: float, T_end: float, settings: dict[str, Any]) -> dict[str, Any]:
+def run_one(dx: float, T_end: float, settings: dict[str, Any], *, threads: Optional[int] = None,
+            run_dir: Optional[Path] = None) -> dict[str, Any]:
+    """One variant at spacing ``dx`` [m] to ``T_end`` (in T = t sqrt(g/H)),
+    the sensors every step (:func:`.sensors.record`): one task on the sweep
+    engine (run_dir unused). rec, cmp (:func:`.observables.compare`), wall
+    [s], n particles, h [m], steps, rate [particle-steps/s]."""
     scene = lobovsky(dx=dx, **settings)
-    sim = scene.simulation()
+    sim = scene.simulation(threads=threads)
     with stopwatch() as elapsed:
         rec = record(scene, sim, T_end / math.sqrt(scene.params["g"] / HEIGHT))
         wall = elapsed()
@@ -80,14 +85,21 @@ def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol
     return rows
 
 
-def run(out: Path, quick: bool) -> list[CaseResult]:
+def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list[CaseResult]:
+    """The group's rows and lobovsky.png: each variant one task on the sweep
+    engine (``scheduler``, ``threads_per_run``: a shared cluster's,
+    sphflow.validation.tasks), side by side on the cores."""
+    from ...studies.calls import Call
+    from ...validation.tasks import run_tasks
+
     if quick:
         dx, T_end, variants, bounded = 0.01, 3.2, VARIANTS[:1], {"arrival", "levels"}
     else:
         dx, T_end, variants, bounded = 0.005, 7.0, VARIANTS, {"peaks", "arrival", "ringing", "band", "levels"}
     results, runs = [], {}
-    for name, settings in variants:
-        r = run_one(dx, T_end, settings)
+    done = run_tasks("lobovsky", out, [Call(run_one, {"dx": dx, "T_end": T_end, "settings": settings}, name) for name, settings in variants],
+                     scheduler=scheduler, threads_per_run=threads_per_run)
+    for (name, _), r in zip(variants, done):
         runs[name] = r
         res = f"H/dx = {round(HEIGHT / dx)}, {r['n']} particles, {r['steps']} steps"
         # A sensor reads the fluid within the kernel's reach, which the front
