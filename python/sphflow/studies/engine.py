@@ -120,37 +120,70 @@ def local_cluster(workers: Optional[int] = None, threads_per_run: Optional[int] 
         yield client.scheduler.address
 
 
-_turns = threading.local()
-
-
-@contextmanager
-def taking_turns(lock: Any) -> Iterator[None]:
+class Turns:
     """Studies in several threads of one process (the groups of ``sphflow
-    validate``), each holding ``lock`` while it runs Python (its charts and
-    tables: matplotlib's pyplot is not thread-safe) and letting go of it
-    while it waits for its tasks (:func:`execute`), so that the threads'
-    tasks share the cluster while their client-side work takes turns."""
-    _turns.lock = lock
-    lock.acquire()
-    try:
-        yield
-    finally:
-        lock.release()
-        _turns.lock = None
+    validate``): each thread holds the turn (``with turns.taking(): ...``)
+    while it runs Python (its charts and tables: matplotlib's pyplot is not
+    thread-safe) and lets go of it while it waits for its tasks
+    (:func:`execute`), so that the threads' tasks share the cluster while
+    their client-side work takes turns. :meth:`cancel` (on Ctrl-C) cancels
+    the tasks every thread waits for and refuses new ones."""
+
+    def __init__(self) -> None:
+        self._turn = threading.Lock()
+        self._running: dict[int, tuple[Any, list[Any]]] = {}
+        self._guard = threading.Lock()
+        self.cancelled = threading.Event()
+
+    @contextmanager
+    def taking(self) -> Iterator[None]:
+        _current.turns = self
+        self._turn.acquire()
+        try:
+            yield
+        finally:
+            self._turn.release()
+            _current.turns = None
+
+    @contextmanager
+    def waiting(self, client: Any, futures: list[Any]) -> Iterator[None]:
+        """The turn given up while ``futures`` (of ``client``) run."""
+        with self._guard:
+            if self.cancelled.is_set():
+                client.cancel(futures, force=True)
+                raise KeyboardInterrupt("the study was cancelled with the others")
+            self._running[id(futures)] = (client, futures)
+        self._turn.release()
+        try:
+            yield
+        finally:
+            self._turn.acquire()
+            with self._guard:
+                self._running.pop(id(futures), None)
+
+    def cancel(self) -> None:
+        with self._guard:
+            self.cancelled.set()
+            running = list(self._running.values())
+        for client, futures in running:
+            try:
+                client.cancel(futures, force=True)
+            except Exception:  # a client already closing: nothing left to cancel
+                pass
+
+
+_current = threading.local()
 
 
 @contextmanager
-def _waiting() -> Iterator[None]:
-    """The current thread's turn (:func:`taking_turns`) given up meanwhile."""
-    lock = getattr(_turns, "lock", None)
-    if lock is None:
+def _waiting(client: Any, futures: list[Any]) -> Iterator[None]:
+    """The current thread's turn (:class:`Turns`) given up while ``futures`` run."""
+    turns = getattr(_current, "turns", None)
+    if turns is None:
         yield
-        return
-    lock.release()
-    try:
-        yield
-    finally:
-        lock.acquire()
+    else:
+        with turns.waiting(client, futures):
+            yield
 
 
 def execute(points: Sequence[Any], runs_dir: Path, *, scheduler: Optional[str] = None, workers: Optional[int] = None,
@@ -181,7 +214,7 @@ def execute(points: Sequence[Any], runs_dir: Path, *, scheduler: Optional[str] =
     from distributed import as_completed
     from tqdm import tqdm
 
-    with _waiting(), ExitStack() as stack:
+    with ExitStack() as stack:
         client, threads = connect(scheduler, workers, threads_per_run, len(todo), stack)
         # A fresh token per sweep: Dask would hand back a finished future of
         # the same key from an earlier sweep on a long-lived scheduler.
@@ -193,6 +226,7 @@ def execute(points: Sequence[Any], runs_dir: Path, *, scheduler: Optional[str] =
             futures[future.key] = (future, point)
         bar = tqdm(total=len(points), initial=len(outcome.reused), unit="run", desc="sweep", disable=not progress)
         stack.callback(bar.close)
+        stack.enter_context(_waiting(client, [f for f, _ in futures.values()]))
         try:
             for future in as_completed([f for f, _ in futures.values()]):
                 point = futures[future.key][1]

@@ -31,6 +31,10 @@ from .result import CaseResult
 #: on a LocalCluster of its own.
 Group = Callable[..., list[CaseResult]]
 
+#: Seconds to wait, after Ctrl-C or a failed group, for the other groups'
+#: threads to let go of their cancelled tasks.
+JOIN_TIMEOUT_S = 10.0
+
 
 def _groups() -> dict[str, Group]:
     groups: dict[str, Group] = {}
@@ -66,7 +70,7 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
     ConnectionError if the scheduler cannot be reached, and the first
     group's error (in report order) if one fails.
     """
-    from ..studies.engine import available_cores, connect, local_layout, taking_turns
+    from ..studies.engine import Turns, available_cores, connect, local_layout
 
     out_dir = Path(out_dir)
     names = list(only) if only else list(CASES)
@@ -89,30 +93,39 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
         if progress:
             n = len(client.scheduler_info()["workers"])
             print(f"sphflow validate: {len(names)} group(s) on {address} ({n} worker(s), {threads} thread(s) per run)", flush=True)
-        turn = threading.Lock()
+        turns = Turns()
         pending: dict[str, Future] = {name: Future() for name in names}
 
         def work(name: str) -> None:
             started = time.perf_counter()
             try:
-                with taking_turns(turn):
+                with turns.taking():
                     rows = CASES[name](out_dir, quick, scheduler=address, threads_per_run=threads)
                 pending[name].set_result((rows, time.perf_counter() - started))
             except BaseException as err:  # handed to the main thread, which raises it in report order
                 pending[name].set_exception(err)
 
-        # Daemon threads: on Ctrl-C the main thread leaves, the cluster
-        # closes, and threads still waiting for their tasks end with the process.
-        for name in names:
-            threading.Thread(target=work, args=(name,), name=f"validate-{name}", daemon=True).start()
-        for name in names:
-            rows, elapsed = pending[name].result()
-            if progress:
-                print(f"sphflow validate: {name} ({elapsed:.0f} s since the start)", flush=True)
-                for r in rows:
-                    print(f"  [{ {True: 'pass', False: 'FAIL', None: 'info'}[r.passed] }] {r}", flush=True)
-            results += rows
-            write_report(results, out_dir, quick)
+        group_threads = [threading.Thread(target=work, args=(name,), name=f"validate-{name}", daemon=True) for name in names]
+        for thread in group_threads:
+            thread.start()
+        try:
+            for name in names:
+                rows, elapsed = pending[name].result()
+                if progress:
+                    print(f"sphflow validate: {name} ({elapsed:.0f} s since the start)", flush=True)
+                    for r in rows:
+                        print(f"  [{ {True: 'pass', False: 'FAIL', None: 'info'}[r.passed] }] {r}", flush=True)
+                results += rows
+                write_report(results, out_dir, quick)
+        except BaseException:
+            # Ctrl-C, or a group that failed: the others' tasks cancelled and
+            # their clients closed before the cluster is (daemon threads: one
+            # that does not end in time ends with the process).
+            turns.cancel()
+            deadline = time.monotonic() + JOIN_TIMEOUT_S
+            for thread in group_threads:
+                thread.join(timeout=max(0.0, deadline - time.monotonic()))
+            raise
     return results
 
 
