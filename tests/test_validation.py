@@ -89,3 +89,17 @@ def test_bad_engine_options_of_validate_give_one_clear_line(tmp_path):
     help_text = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--help"], capture_output=True, text=True).stdout
     for option in ("--scheduler ADDRESS", "--workers WORKERS", "--threads-per-run THREADS_PER_RUN"):
         assert option in help_text
+
+
+def test_comparing_two_reports_names_every_field_that_moved():
+    from sphflow.validation.compare import differences
+
+    row = {"case": "c", "metric": "m", "value": 0.1, "tolerance": 0.2, "wall_s": 1.0, "details": {"rate": 3.0}}
+    timing = {"case": "c", "metric": "particle-steps per second", "value": 1e6, "tolerance": None, "wall_s": 1.0, "details": {}}
+    other = {"case": "d", "metric": "m", "value": 0.5, "tolerance": None, "wall_s": 1.0, "details": {}}
+    # Wall times and timing rows are the machine's; the rest must match to the last bit.
+    assert differences([row, timing, other], [{**row, "wall_s": 9.0}, {**timing, "value": 2e6}]) == []
+    moved = differences([row], [{**row, "value": 0.10000000000000003, "details": {"rate": 3.0000000000000004}}])
+    assert moved == ["c: m: details: {'rate': 3.0} -> {'rate': 3.0000000000000004}", "c: m: value: 0.1 -> 0.10000000000000003"]
+    with pytest.raises(ValueError, match="rows do not pair up"):
+        differences([row], [{**row, "metric": "n"}])
