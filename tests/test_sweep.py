@@ -505,7 +505,12 @@ def test_calls_on_the_engine_come_back_bit_for_bit_skip_when_complete_and_record
         assert back[name].dtype == value[name].dtype and back[name].tobytes() == value[name].tobytes()
     with pytest.raises(TypeError, match=r"value\['p'\]: PosixPath has no JSON form"):
         encode({"p": tmp_path})
+    def in_a_script(*, threads, run_dir):
+        return {}
+
+    in_a_script.__module__, in_a_script.__qualname__ = "__main__", "in_a_script"
     for bad, kind, message in ((lambda: None, ValueError, "not a module-level function"),
+                               (in_a_script, ValueError, "defined in the script being run"),
                                ("sphflow.validation.conservation:nope", ValueError, "cannot be imported"),
                                (momentum_run, ValueError, "'threads' is the engine's to give")):
         with pytest.raises(kind, match=message):

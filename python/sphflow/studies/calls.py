@@ -127,6 +127,9 @@ def function_name(function: "Callable[..., Any] | str") -> str:
     if not callable(function):
         raise TypeError(f"function: expected a module-level function or its 'module:function', got {function!r}")
     name = f"{getattr(function, '__module__', '?')}:{getattr(function, '__qualname__', '?')}"
+    if name.startswith("__main__:"):
+        raise ValueError(f"function: {name} is defined in the script being run, which workers do not import; "
+                         "define it in a module of its own")
     try:
         found = load_function(name)
     except ValueError:
