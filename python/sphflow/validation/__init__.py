@@ -61,10 +61,11 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
     Every group's runs are tasks on one cluster: the Dask scheduler at
     ``scheduler`` (an address; its workers are what they are), or a
     LocalCluster started here of ``workers`` x ``threads_per_run`` <= the
-    cores (default a worker per core, one core thread per run). The groups
-    run side by side, their tasks sharing the workers; their own Python (the
-    charts and tables) takes turns, so a group's rows and charts are what
-    the group gives when called on its own.
+    cores (default a worker per core, one core thread per run); one group
+    with none of the three given runs on a LocalCluster of its own, laid
+    out for its runs. The groups run side by side, their tasks sharing the
+    workers; their own Python (the charts and tables) takes turns, so a
+    group's rows and charts are what the group gives when called on its own.
 
     Raises ValueError naming a bad group or layout before anything runs,
     ConnectionError if the scheduler cannot be reached, and the first
@@ -87,6 +88,16 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
             raise ValueError(f"threads_per_run: {threads_per_run} is more than the {cores} cores here")
     out_dir.mkdir(parents=True, exist_ok=True)
     results: list[CaseResult] = []
+    if len(names) == 1 and scheduler is None and workers is None and threads_per_run is None:
+        # One group and no layout asked for: nothing to share a cluster
+        # with, so the group's own, laid out for its runs (one run on every
+        # core, several side by side: sphflow.validation.tasks.own_layout).
+        name = names[0]
+        if progress:
+            print(f"sphflow validate: {name} on a LocalCluster of its own", flush=True)
+        started = time.perf_counter()
+        results = _report(name, CASES[name](out_dir, quick), time.perf_counter() - started, results, out_dir, quick, progress)
+        return results
     with ExitStack() as stack:
         client, threads = connect(scheduler, workers, threads_per_run, available_cores(), stack)
         address = client.scheduler.address
@@ -111,12 +122,7 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
         try:
             for name in names:
                 rows, elapsed = pending[name].result()
-                if progress:
-                    print(f"sphflow validate: {name} ({elapsed:.0f} s since the start)", flush=True)
-                    for r in rows:
-                        print(f"  [{ {True: 'pass', False: 'FAIL', None: 'info'}[r.passed] }] {r}", flush=True)
-                results += rows
-                write_report(results, out_dir, quick)
+                results = _report(name, rows, elapsed, results, out_dir, quick, progress)
         except BaseException:
             # Ctrl-C, or a group that failed: the others' tasks cancelled and
             # their clients closed before the cluster is (daemon threads: one
@@ -126,6 +132,18 @@ def run_all(out_dir: Path, quick: bool = False, only: Optional[Iterable[str]] = 
             for thread in group_threads:
                 thread.join(timeout=max(0.0, deadline - time.monotonic()))
             raise
+    return results
+
+
+def _report(name: str, rows: list[CaseResult], elapsed: float, results: list[CaseResult], out_dir: Path, quick: bool,
+            progress: bool) -> list[CaseResult]:
+    """``results`` and a group's rows, the report written with them (and the rows printed)."""
+    if progress:
+        print(f"sphflow validate: {name} ({elapsed:.0f} s since the start)", flush=True)
+        for r in rows:
+            print(f"  [{ {True: 'pass', False: 'FAIL', None: 'info'}[r.passed] }] {r}", flush=True)
+    results = results + rows
+    write_report(results, out_dir, quick)
     return results
 
 
