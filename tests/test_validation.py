@@ -67,25 +67,19 @@ def test_unknown_case_is_an_error(tmp_path):
 @pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_bad_engine_options_of_validate_give_one_clear_line(tmp_path):
-    import socket
     import subprocess
     import sys
 
-    from sphflow.studies.engine import CONNECT_TIMEOUT_S
-
-    # a port on loopback that nothing listens on: the one a socket was just given and let go
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    # (An unreachable scheduler: the sweep's test; validate joins it the same way, studies.engine.connect.)
     cores = available_cores()
     for args, message in ((["--workers", "0"], "workers: must be a whole number of at least 1, got 0"),
                           (["--threads-per-run", str(cores + 1)], f"threads_per_run: {cores + 1} is more than the {cores} cores here"),
-                          (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "workers: a scheduler given by address has the workers"),
-                          (["--scheduler", f"tcp://127.0.0.1:{port}"], f"cannot reach the Dask scheduler at tcp://127.0.0.1:{port} within")):
+                          (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "workers: a scheduler given by address has the workers")):
         done = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--quick", "--only", "conservation", "--out",
-                               str(tmp_path / "x"), *args], capture_output=True, text=True, timeout=CONNECT_TIMEOUT_S + 25)
+                               str(tmp_path / "x"), *args], capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, done.stderr
         assert done.stderr.count("\n") == 1 and done.stderr.startswith("sphflow: error: ") and message in done.stderr, done.stderr
+        assert not (tmp_path / "x").exists()
     help_text = subprocess.run([sys.executable, "-m", "sphflow.cli", "validate", "--help"], capture_output=True, text=True).stdout
     for option in ("--scheduler ADDRESS", "--workers WORKERS", "--threads-per-run THREADS_PER_RUN"):
         assert option in help_text
