@@ -23,10 +23,23 @@
 //! is reproduced exactly, so the wall's pressure continues the fluid's and
 //! the fluid lies on the wall surface, half a spacing from the first wall
 //! layer, instead of the 1.3 dx gap of plain DBC.
+//!
+//! Where the fit cannot be used (a ghost node with a thin or one-sided
+//! coverage: at the free surface, in a thin jet), the wall takes the
+//! pressure of Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057, eq. 27),
+//!   p_w = (sum_f p_f W_f + (g - a_w) . sum_f rho_f r_wf W_f) / sum_f W_f,
+//! r_wf = x_w - x_f, the kernel centred on the ghost node (where mDBC samples
+//! the fluid): each fluid particle's pressure carried to the wall particle by
+//! the hydrostatic balance. A Shepard density would be the average of the
+//! fluid below a ghost node above the water line, a pressure as if under
+//! water; eq. 27 extrapolates it to the wall particle's height instead, which
+//! is above the surface, so the wall gets p <= 0, cut at rho0 (below), and
+//! pushes no harder than the air would.
 
 use nalgebra::{Matrix4, SVector, Vector4};
 use rayon::prelude::*;
 
+use crate::eos::Tait;
 use crate::kernel::Kernel;
 use crate::neighbors::CellGrid;
 use crate::particles::Kind;
@@ -115,15 +128,16 @@ impl<const D: usize> GhostSums<D> {
     }
 
     /// The wall particle's value, its ghost node `ghost_offset` = x_g - x_w
-    /// away, at rest density rho0 [kg/m^3].
-    pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64) -> GhostValue<D> {
+    /// away, at rest density rho0 [kg/m^3]. Where the corrected fit cannot
+    /// be used, the density is `fallback()` (`wall_states` gives eq. 27 of
+    /// Adami et al. 2012, see the module), at rho0 or above.
+    pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64, fallback: impl FnOnce() -> f64) -> GhostValue<D> {
         let shepard_sum = self.a[(0, 0)];
         if shepard_sum <= 0.0 {
             // No fluid near the ghost node: a dry wall at rest density.
             return GhostValue { rho: rho0, vel: SVector::zeros(), corrected: false };
         }
         let vel = self.vel / shepard_sum;
-        let shepard = self.b[0] / shepard_sum;
         // A wall never goes below the rest density. A ghost node at the free
         // surface sees a few fluid particles on one side, and its density
         // would be in suction and pull the fluid onto the wall (DualSPHysics'
@@ -133,7 +147,7 @@ impl<const D: usize> GhostSums<D> {
         // without it) or the ringing of an impact: a wall that pulls holds
         // fluid against it, which a real wall does not do either.
         if shepard_sum < FREE_SURFACE_SUM {
-            return GhostValue { rho: shepard.max(rho0), vel, corrected: false };
+            return GhostValue { rho: fallback().max(rho0), vel, corrected: false };
         }
         let mut a = self.a;
         for k in D + 1..4 {
@@ -154,7 +168,42 @@ impl<const D: usize> GhostSums<D> {
                 }
             }
         }
-        GhostValue { rho: shepard.max(rho0), vel, corrected: false }
+        GhostValue { rho: fallback().max(rho0), vel, corrected: false }
+    }
+}
+
+/// The sums of Adami, Hu & Adams' (2012) eq. 27 at one ghost node, over the
+/// fluid within its support: sum W, sum W p, sum W rho and sum W rho (x_g - x_f).
+#[derive(Clone, Copy, Debug)]
+pub struct HydrostaticSums<const D: usize> {
+    w: f64,
+    wp: f64,
+    wrho: f64,
+    wrho_dr: SVector<f64, D>,
+}
+
+impl<const D: usize> Default for HydrostaticSums<D> {
+    fn default() -> Self {
+        HydrostaticSums { w: 0.0, wp: 0.0, wrho: 0.0, wrho_dr: SVector::zeros() }
+    }
+}
+
+impl<const D: usize> HydrostaticSums<D> {
+    /// Add fluid particle f at dr = x_g - x_f with kernel value w, density rho and pressure p [Pa].
+    #[inline(always)]
+    pub fn add(&mut self, dr: &SVector<f64, D>, w: f64, rho: f64, p: f64) {
+        self.w += w;
+        self.wp += w * p;
+        self.wrho += w * rho;
+        self.wrho_dr += dr * (w * rho);
+    }
+
+    /// Eq. 27's wall pressure [Pa] at the wall particle `ghost_offset` = x_g - x_w
+    /// from its ghost node, under the body force `force` = g - a_w [m/s^2]
+    /// (None where no fluid is in reach). With r_wf = (x_g - x_f) - (x_g - x_w),
+    /// sum rho_f r_wf W = sum W rho dr - ghost_offset sum W rho.
+    pub fn pressure(&self, ghost_offset: &SVector<f64, D>, force: &SVector<f64, D>) -> Option<f64> {
+        (self.w > 0.0).then(|| (self.wp + force.dot(&(self.wrho_dr - ghost_offset * self.wrho))) / self.w)
     }
 }
 
@@ -196,13 +245,17 @@ pub fn fluid_prefix(kind: &[Kind], out: &mut Vec<u32>) {
 /// The mDBC pass over the wall particles: their density (into `rho`) and
 /// the free-slip velocity of the laminar term (into `slip_vel`, for walls;
 /// fluid rows get their own `vel`), from the fluid's `rho`, `vel`, `mass` at
-/// positions `pos`. Fluid densities are left as they are. The grid must be
-/// the one `pos` was last sorted into (its cells are wider than the support
-/// plus the drift since, so the ghost's stencil holds every fluid particle
-/// within the support), `fluid_before` its `fluid_prefix`.
+/// positions `pos`, under the body force `gravity` [m/s^2] (the fall-back's
+/// eq. 27, with the fluid's pressures from `eos`). Fluid densities are left
+/// as they are. The grid must be the one `pos` was last sorted into (its
+/// cells are wider than the support plus the drift since, so the ghost's
+/// stencil holds every fluid particle within the support), `fluid_before`
+/// its `fluid_prefix`.
 #[allow(clippy::too_many_arguments)]
 pub fn wall_states<const D: usize>(
     kernel: &Kernel,
+    eos: &Tait,
+    gravity: &SVector<f64, D>,
     grid: &CellGrid<D>,
     pos: &[SVector<f64, D>],
     kind: &[Kind],
@@ -210,11 +263,11 @@ pub fn wall_states<const D: usize>(
     mass: &[f64],
     vel: &[SVector<f64, D>],
     fluid_before: &[u32],
-    rho0: f64,
     rho: &mut [f64],
     slip_vel: &mut Vec<SVector<f64, D>>,
 ) {
     let support = kernel.support;
+    let rho0 = eos.rho0;
     slip_vel.resize(pos.len(), SVector::zeros());
     let read: &[f64] = rho;
     let values: Vec<f64> = slip_vel
@@ -226,16 +279,23 @@ pub fn wall_states<const D: usize>(
             if kind[a] != Kind::Wall {
                 return read[a];
             }
-            let ghost = pos[a] + normal[a] * 2.0;
+            let offset = normal[a] * 2.0;
+            let ghost = pos[a] + offset;
             let mut sums = GhostSums::<D>::default();
+            let mut hydrostatic = HydrostaticSums::<D>::default();
             let wet = |start: usize, end: usize| fluid_before[end] > fluid_before[start];
             grid.for_each_near_point(&ghost, pos, support, wet, |b, dr| {
                 if kind[b] == Kind::Fluid {
                     let r = dr.norm();
-                    sums.add(dr, kernel.w(r), kernel.dw_over_r(r), mass[b], read[b], &vel[b]);
+                    let w = kernel.w(r);
+                    sums.add(dr, w, kernel.dw_over_r(r), mass[b], read[b], &vel[b]);
+                    hydrostatic.add(dr, w, read[b], eos.pressure(read[b]));
                 }
             });
-            let value = sums.value(&(normal[a] * 2.0), rho0);
+            // The walls do not accelerate here (a_w = 0 in eq. 27): bodies
+            // move by prescribed poses whose accelerations the step does not keep.
+            let fallback = || hydrostatic.pressure(&offset, gravity).map_or(rho0, |p| eos.density(p.max(eos.background)));
+            let value = sums.value(&offset, rho0, fallback);
             *slip = mirrored_velocity(&vel[a], &value.vel, &normal[a]);
             value.rho
         })
@@ -247,6 +307,7 @@ pub fn wall_states<const D: usize>(
 mod tests {
     use super::*;
     use crate::kernel::KernelKind;
+    use crate::neighbors::CellGrid;
     use nalgebra::Vector2;
 
     /// Sums at `ghost` over a lattice of spacing dx filling y > y_surface
@@ -282,7 +343,7 @@ mod tests {
             let wall = Vector2::new(0.3 * dx, -(layer as f64 + 0.5) * dx);
             let normal = Vector2::new(0.0, -wall.y);
             let sums = lattice_sums(wall + normal * 2.0, 0.0, grad, dx, &kernel);
-            let value = sums.value(&(normal * 2.0), 990.0);
+            let value = sums.value(&(normal * 2.0), 990.0, || unreachable!("the fit is well conditioned"));
             let exact = 1000.0 + grad.dot(&wall);
             assert!(value.corrected, "layer {layer}");
             assert!((value.rho - exact).abs() < 1e-9 * exact, "layer {layer}: {} vs {exact}", value.rho);
@@ -302,7 +363,7 @@ mod tests {
         let wall = Vector2::new(0.02 * angle.cos(), 0.02 * angle.sin()) - inward * (1.5 * dx);
         let normal = inward * (1.5 * dx);
         let sums = lattice_sums(wall + normal * 2.0, angle, grad, dx, &kernel);
-        let value = sums.value(&(normal * 2.0), 990.0);
+        let value = sums.value(&(normal * 2.0), 990.0, || unreachable!("the fit is well conditioned"));
         let exact = 1000.0 + grad.dot(&wall);
         assert!(value.corrected);
         assert!((value.rho - exact).abs() < 1e-9 * exact, "{} vs {exact}", value.rho);
@@ -319,15 +380,82 @@ mod tests {
         let dr = Vector2::new(0.0, -0.9 * kernel.support);
         let r = dr.norm();
         sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), 990.0 * dx * dx, 990.0, &Vector2::new(1.0, 0.0));
-        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0);
+        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0, || 995.0);
         assert!(!value.corrected);
         assert_eq!(value.rho, 1000.0, "suction at a free-surface wall is cut at rho0");
-        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0);
+        assert_eq!(sums.value(&Vector2::new(0.0, 0.01), 1000.0, || 1002.0).rho, 1002.0, "the fall-back's density");
+        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0, || unreachable!("no fluid"));
         assert_eq!((dry.rho, dry.vel), (1000.0, Vector2::zeros()));
         // A fit in suction is cut at rho0 too.
         let sums = lattice_sums(Vector2::new(0.0, 0.015), 0.0, Vector2::new(0.0, 0.0), dx, &kernel);
-        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0);
+        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0, || unreachable!("the fit is well conditioned"));
         assert!(fit.corrected && fit.rho == 1001.0);
+    }
+
+    /// The still tank's top corner, as `wall_states` sees it: hydrostatic
+    /// fluid (the Tait equation, surface at y = 0.2 m) beside a side wall of
+    /// three layers (surface x = 0) that rises above the water. Every wall
+    /// particle above the water line, where the ghost node's fit falls back,
+    /// gets rho0 (Adami et al.'s eq. 27 gives p <= 0 there): no push. A
+    /// Shepard density there is the fluid's below, as if under water. Below
+    /// the surface each wall particle gets the hydrostatic density of its own
+    /// height (the fit, or eq. 27 where the fit falls back).
+    #[test]
+    fn a_wall_above_the_water_line_gets_rest_density() {
+        let dx = 0.01;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.5 * dx, 2);
+        let eos = Tait::new(1000.0, 20.0, 7.0);
+        let gravity = Vector2::new(0.0, -9.81);
+        let surface = 0.2;
+        let hydrostatic = |y: f64| eos.density(1000.0 * 9.81 * (surface - y).max(0.0));
+        let (mut lattice, mut kinds, mut normals) = (Vec::new(), Vec::new(), Vec::new());
+        for j in 0..26 {
+            let y = (j as f64 + 0.5) * dx;
+            for i in -3i32..15 {
+                let x = (i as f64 + 0.5) * dx;
+                if i >= 0 && y > surface {
+                    continue;
+                }
+                lattice.push(Vector2::new(x, y));
+                kinds.push(if i < 0 { Kind::Wall } else { Kind::Fluid });
+                normals.push(if i < 0 { Vector2::new(-x, 0.0) } else { Vector2::zeros() });
+            }
+        }
+        let mut grid = CellGrid::new(Vector2::new(-0.03, 0.0), Vector2::new(0.15, 0.26), kernel.support, [false; 2]).unwrap();
+        let mut order = Vec::new();
+        grid.sort(&lattice, &mut order);
+        let pos: Vec<Vector2<f64>> = order.iter().map(|&i| lattice[i as usize]).collect();
+        let kind: Vec<Kind> = order.iter().map(|&i| kinds[i as usize]).collect();
+        let normal: Vec<Vector2<f64>> = order.iter().map(|&i| normals[i as usize]).collect();
+        let mut rho: Vec<f64> = pos.iter().zip(&kind).map(|(x, k)| if *k == Kind::Fluid { hydrostatic(x.y) } else { 1000.0 }).collect();
+        let mass: Vec<f64> = rho.iter().map(|r| r * dx * dx).collect();
+        let vel = vec![Vector2::zeros(); pos.len()];
+        let (mut before, mut slip) = (Vec::new(), Vec::new());
+        fluid_prefix(&kind, &mut before);
+        let read = rho.clone();
+        wall_states(&kernel, &eos, &gravity, &grid, &pos, &kind, &normal, &mass, &vel, &before, &mut rho, &mut slip);
+        let mut above = 0;
+        for a in (0..pos.len()).filter(|&a| kind[a] == Kind::Wall) {
+            let (x, ghost) = (pos[a], pos[a] + normal[a] * 2.0);
+            let mut sums = GhostSums::<2>::default();
+            for b in (0..pos.len()).filter(|&b| kind[b] == Kind::Fluid) {
+                let dr = ghost - pos[b];
+                let r = dr.norm();
+                if r < kernel.support {
+                    sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), mass[b], read[b], &vel[b]);
+                }
+            }
+            if x.y > surface {
+                assert_eq!(rho[a], 1000.0, "a wall particle {:.2} dx above the water line at x = {:.3}", (x.y - surface) / dx, x.x);
+                if let Some(shepard) = sums.shepard() {
+                    above += (shepard > 1000.0 + 0.5 * (hydrostatic(surface - dx) - 1000.0)) as usize;
+                }
+            } else {
+                let exact = hydrostatic(x.y);
+                assert!((rho[a] - exact).abs() < 0.02 * (exact - 1000.0), "at {x:?}: {} vs {exact}", rho[a]);
+            }
+        }
+        assert!(above >= 3, "the Shepard density above the water line is the fluid's below ({above} wall particles)");
     }
 
     #[test]

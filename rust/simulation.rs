@@ -534,10 +534,10 @@ impl<const D: usize> Simulation<D> {
             });
         }
         if self.model.mdbc {
-            let (kernel, rho0) = (&self.model.kernel, self.config.rho0);
+            let (kernel, eos, gravity) = (&self.model.kernel, &self.model.eos, &self.config.gravity);
             let before = &self.fluid_before;
             let (rho, slip) = (&mut self.rho_pred, &mut self.viscous_velocities);
-            mdbc::wall_states(kernel, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &self.vel_pred, before, rho0, rho, slip);
+            mdbc::wall_states(kernel, eos, gravity, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &self.vel_pred, before, rho, slip);
         }
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
         // Free slip under mDBC: the laminar term sees the mirrored velocities `wall_states` left.
