@@ -173,7 +173,8 @@ impl<const D: usize> ForceModel<D> {
     }
 
     /// The neighbour records of every particle at the state (pos, vel, rho),
-    /// with the equation of state and the divisions done once per particle;
+    /// with the equation of state and the divisions done once per particle
+    /// (the walls `dry` marks, if any, with no mass: `mdbc::wall_states`);
     /// and the rates set to what `rates` adds the pair terms to: the body
     /// force, zero density rate. One pass for both saves a write and a read
     /// of the rates (these light passes are bound by memory traffic).
@@ -185,6 +186,7 @@ impl<const D: usize> ForceModel<D> {
         rho: &[f64],
         mass: &[f64],
         kind: &[Kind],
+        dry: &[bool],
         out: &mut [Neighbor<D>],
         acc: &mut [SVector<f64, D>],
         drho: &mut [f64],
@@ -201,7 +203,7 @@ impl<const D: usize> ForceModel<D> {
                     vel: vel[i],
                     rho: r,
                     p_over_rho2: eos.pressure(r) / (r * r),
-                    mass: mass[i],
+                    mass: if dry.get(i).copied().unwrap_or(false) { 0.0 } else { mass[i] },
                     fluid_volume: if fluid { mass[i] / r } else { 0.0 },
                 };
                 acc[k] = body_force.acceleration(kind[i]);
@@ -552,6 +554,30 @@ mod tests {
         let landing = force_on(Vector2::new(2.0, -0.5));
         assert!(landing.y > 1.5 * rest.y && rest.y > 0.0, "landing {landing:?} vs rest {rest:?}");
         assert!(landing.x.abs() <= 1e-12 * landing.y, "no tangential force from a symmetric floor: {landing:?}");
+    }
+
+    /// A wall marked dry (above the water, `mdbc::wall_states`) has no mass
+    /// in its record, so it pushes no fluid particle; the others keep theirs.
+    #[test]
+    fn a_dry_wall_pushes_nothing() {
+        use nalgebra::Vector2;
+        let mut config = Config::new(0.01, 0.013, 20.0, Vector2::zeros(), Vector2::new(1.0, 1.0));
+        config.wall_model = WallModel::Mdbc;
+        let model = ForceModel::new(&config, Isa::Baseline);
+        let pos = [Vector2::new(0.5, 0.5), Vector2::new(0.495, 0.508), Vector2::new(0.495, 0.498)];
+        let kind = [Kind::Fluid, Kind::Wall, Kind::Wall];
+        let (rho, mass, vel) = ([1001.0, 1000.0, 1001.0], [0.1, 0.1, 0.1], [Vector2::zeros(); 3]);
+        let mut records = [Neighbor::default(); 3];
+        let (mut acc, mut drho) = ([Vector2::zeros(); 3], [0.0; 3]);
+        model.prepare(&pos, &vel, &rho, &mass, &kind, &[false, true, false], &mut records, &mut acc, &mut drho);
+        assert_eq!((records[0].mass, records[1].mass, records[2].mass), (0.1, 0.0, 0.1));
+        let r = pos[0] - pos[1];
+        let r2 = r.norm_squared();
+        let eta2 = ETA2_PER_H2 * model.kernel.h * model.kernel.h;
+        let pair = Pair { r, r2, f: model.kernel.dw_over_r(r2.sqrt()), rho_sum: 2001.0, inv: 1.0 / ((r2 + eta2) * 2001.0) };
+        let rates = model.pair_rates::<false>(&records[0], &records[1], &pair, || unreachable!(), || Vector2::new(0.0, -0.004));
+        assert!(rates.acc.norm() > 0.0, "the fluid's own pressure would push against it");
+        assert_eq!(rates.acc * records[1].mass, Vector2::zeros(), "what the fluid particle gets from the dry wall");
     }
 
     #[test]

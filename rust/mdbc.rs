@@ -24,17 +24,31 @@
 //! the fluid lies on the wall surface, half a spacing from the first wall
 //! layer, instead of the 1.3 dx gap of plain DBC.
 //!
-//! Where the fit cannot be used (a ghost node with a thin or one-sided
-//! coverage: at the free surface, in a thin jet), the wall takes the
-//! pressure of Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057, eq. 27),
+//! A wall particle above the water whose ghost node's fit falls back (a
+//! one-sided coverage: the free surface) is switched off: the pair loop
+//! gives it no mass (`dry`), so the fluid sees neither its pressure nor the
+//! push of its own pressure against it, and its density is rho0. This is
+//! DualSPHysics' mDBC2 rule (JSphCpu_mdbc.cpp, InteractionMdbc2CorrectionT2:
+//! a boundary particle whose ghost node is not submerged is BMODE_MDBC2OFF,
+//! and the interaction in JSphCpu.cpp takes its mass as 0). Whether it is
+//! submerged is decided by the wall pressure of Adami, Hu & Adams (2012,
+//! J. Comput. Phys. 231:7057, eq. 27),
 //!   p_w = (sum_f p_f W_f + (g - a_w) . sum_f rho_f r_wf W_f) / sum_f W_f,
 //! r_wf = x_w - x_f, the kernel centred on the ghost node (where mDBC samples
 //! the fluid): each fluid particle's pressure carried to the wall particle by
-//! the hydrostatic balance. A Shepard density would be the average of the
-//! fluid below a ghost node above the water line, a pressure as if under
-//! water; eq. 27 extrapolates it to the wall particle's height instead, which
-//! is above the surface, so the wall gets p <= 0, cut at rho0 (below), and
-//! pushes no harder than the air would.
+//! the hydrostatic balance; the wall is above the water where this is
+//! negative, with the fluid's pressures cut at zero (fluid in tension is not
+//! air: the first fluid to reach a wall at an impact is often in tension, and
+//! a wall switched off there would let it in), or where no fluid is in reach
+//! (DualSPHysics' own test). Where the fit holds, the coverage is full and
+//! the wall under water, whatever the sign of the fluid's pressure: beside
+//! the tension of an impact's ringing the cut-off sums are about as often
+//! below zero as above, and walls switched off there let the Lobovsky
+//! impact's fluid leave the wall face. The ghost node of a wall above the water line
+//! still sees the fluid below it, so its Shepard density is that fluid's, as
+//! if under water: beside the still tank's free surface such walls pushed the
+//! top corner particle off the wall, and with them switched off the kernel of
+//! that particle lacks the air on both sides alike.
 
 use nalgebra::{Matrix4, SVector, Vector4};
 use rayon::prelude::*;
@@ -128,16 +142,15 @@ impl<const D: usize> GhostSums<D> {
     }
 
     /// The wall particle's value, its ghost node `ghost_offset` = x_g - x_w
-    /// away, at rest density rho0 [kg/m^3]. Where the corrected fit cannot
-    /// be used, the density is `fallback()` (`wall_states` gives eq. 27 of
-    /// Adami et al. 2012, see the module), at rho0 or above.
-    pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64, fallback: impl FnOnce() -> f64) -> GhostValue<D> {
+    /// away, at rest density rho0 [kg/m^3].
+    pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64) -> GhostValue<D> {
         let shepard_sum = self.a[(0, 0)];
         if shepard_sum <= 0.0 {
             // No fluid near the ghost node: a dry wall at rest density.
             return GhostValue { rho: rho0, vel: SVector::zeros(), corrected: false };
         }
         let vel = self.vel / shepard_sum;
+        let shepard = self.b[0] / shepard_sum;
         // A wall never goes below the rest density. A ghost node at the free
         // surface sees a few fluid particles on one side, and its density
         // would be in suction and pull the fluid onto the wall (DualSPHysics'
@@ -147,7 +160,7 @@ impl<const D: usize> GhostSums<D> {
         // without it) or the ringing of an impact: a wall that pulls holds
         // fluid against it, which a real wall does not do either.
         if shepard_sum < FREE_SURFACE_SUM {
-            return GhostValue { rho: fallback().max(rho0), vel, corrected: false };
+            return GhostValue { rho: shepard.max(rho0), vel, corrected: false };
         }
         let mut a = self.a;
         for k in D + 1..4 {
@@ -168,12 +181,13 @@ impl<const D: usize> GhostSums<D> {
                 }
             }
         }
-        GhostValue { rho: fallback().max(rho0), vel, corrected: false }
+        GhostValue { rho: shepard.max(rho0), vel, corrected: false }
     }
 }
 
 /// The sums of Adami, Hu & Adams' (2012) eq. 27 at one ghost node, over the
-/// fluid within its support: sum W, sum W p, sum W rho and sum W rho (x_g - x_f).
+/// fluid within its support, with the fluid's pressures cut at zero: sum W,
+/// sum W max(p, 0), sum W rho and sum W rho (x_g - x_f).
 #[derive(Clone, Copy, Debug)]
 pub struct HydrostaticSums<const D: usize> {
     w: f64,
@@ -193,17 +207,18 @@ impl<const D: usize> HydrostaticSums<D> {
     #[inline(always)]
     pub fn add(&mut self, dr: &SVector<f64, D>, w: f64, rho: f64, p: f64) {
         self.w += w;
-        self.wp += w * p;
+        self.wp += w * p.max(0.0);
         self.wrho += w * rho;
         self.wrho_dr += dr * (w * rho);
     }
 
-    /// Eq. 27's wall pressure [Pa] at the wall particle `ghost_offset` = x_g - x_w
-    /// from its ghost node, under the body force `force` = g - a_w [m/s^2]
-    /// (None where no fluid is in reach). With r_wf = (x_g - x_f) - (x_g - x_w),
+    /// Whether the wall particle `ghost_offset` = x_g - x_w from its ghost
+    /// node lies above the water under the body force `force` = g - a_w
+    /// [m/s^2]: no fluid in reach, or eq. 27's pressure (of the fluid's
+    /// pressures cut at zero) negative. With r_wf = (x_g - x_f) - (x_g - x_w),
     /// sum rho_f r_wf W = sum W rho dr - ghost_offset sum W rho.
-    pub fn pressure(&self, ghost_offset: &SVector<f64, D>, force: &SVector<f64, D>) -> Option<f64> {
-        (self.w > 0.0).then(|| (self.wp + force.dot(&(self.wrho_dr - ghost_offset * self.wrho))) / self.w)
+    pub fn above_water(&self, ghost_offset: &SVector<f64, D>, force: &SVector<f64, D>) -> bool {
+        self.w <= 0.0 || self.wp + force.dot(&(self.wrho_dr - ghost_offset * self.wrho)) < 0.0
     }
 }
 
@@ -242,15 +257,16 @@ pub fn fluid_prefix(kind: &[Kind], out: &mut Vec<u32>) {
     }
 }
 
-/// The mDBC pass over the wall particles: their density (into `rho`) and
-/// the free-slip velocity of the laminar term (into `slip_vel`, for walls;
-/// fluid rows get their own `vel`), from the fluid's `rho`, `vel`, `mass` at
-/// positions `pos`, under the body force `gravity` [m/s^2] (the fall-back's
-/// eq. 27, with the fluid's pressures from `eos`). Fluid densities are left
-/// as they are. The grid must be the one `pos` was last sorted into (its
-/// cells are wider than the support plus the drift since, so the ghost's
-/// stencil holds every fluid particle within the support), `fluid_before`
-/// its `fluid_prefix`.
+/// The mDBC pass over the wall particles: their density (into `rho`), the
+/// free-slip velocity of the laminar term (into `slip_vel`, for walls;
+/// fluid rows get their own `vel`) and whether each lies above the water
+/// (into `dry`, switched off in the pair loop: see the module), from the
+/// fluid's `rho`, `vel`, `mass` at positions `pos`, under the body force
+/// `gravity` [m/s^2], with the fluid's pressures from `eos`. Fluid
+/// densities are left as they are. The grid must be the one `pos` was last
+/// sorted into (its cells are wider than the support plus the drift since,
+/// so the ghost's stencil holds every fluid particle within the support),
+/// `fluid_before` its `fluid_prefix`.
 #[allow(clippy::too_many_arguments)]
 pub fn wall_states<const D: usize>(
     kernel: &Kernel,
@@ -265,19 +281,20 @@ pub fn wall_states<const D: usize>(
     fluid_before: &[u32],
     rho: &mut [f64],
     slip_vel: &mut Vec<SVector<f64, D>>,
+    dry: &mut Vec<bool>,
 ) {
     let support = kernel.support;
     let rho0 = eos.rho0;
     slip_vel.resize(pos.len(), SVector::zeros());
     let read: &[f64] = rho;
-    let values: Vec<f64> = slip_vel
+    let values: Vec<(f64, bool)> = slip_vel
         .par_iter_mut()
         .enumerate()
         .with_min_len(MIN_CHUNK)
         .map(|(a, slip)| {
             *slip = vel[a];
             if kind[a] != Kind::Wall {
-                return read[a];
+                return (read[a], false);
             }
             let offset = normal[a] * 2.0;
             let ghost = pos[a] + offset;
@@ -289,18 +306,22 @@ pub fn wall_states<const D: usize>(
                     let r = dr.norm();
                     let w = kernel.w(r);
                     sums.add(dr, w, kernel.dw_over_r(r), mass[b], read[b], &vel[b]);
-                    hydrostatic.add(dr, w, read[b], eos.pressure(read[b]));
+                    hydrostatic.add(dr, w, read[b], eos.pressure(read[b]) - eos.background);
                 }
             });
+            let value = sums.value(&offset, rho0);
+            *slip = mirrored_velocity(&vel[a], &value.vel, &normal[a]);
             // The walls do not accelerate here (a_w = 0 in eq. 27): bodies
             // move by prescribed poses whose accelerations the step does not keep.
-            let fallback = || hydrostatic.pressure(&offset, gravity).map_or(rho0, |p| eos.density(p.max(eos.background)));
-            let value = sums.value(&offset, rho0, fallback);
-            *slip = mirrored_velocity(&vel[a], &value.vel, &normal[a]);
-            value.rho
+            let off = !value.corrected && hydrostatic.above_water(&offset, gravity);
+            (if off { rho0 } else { value.rho }, off)
         })
         .collect();
-    rho.copy_from_slice(&values);
+    dry.resize(rho.len(), false);
+    for ((r, d), (value, off)) in rho.iter_mut().zip(dry.iter_mut()).zip(values) {
+        *r = value;
+        *d = off;
+    }
 }
 
 #[cfg(test)]
@@ -343,7 +364,7 @@ mod tests {
             let wall = Vector2::new(0.3 * dx, -(layer as f64 + 0.5) * dx);
             let normal = Vector2::new(0.0, -wall.y);
             let sums = lattice_sums(wall + normal * 2.0, 0.0, grad, dx, &kernel);
-            let value = sums.value(&(normal * 2.0), 990.0, || unreachable!("the fit is well conditioned"));
+            let value = sums.value(&(normal * 2.0), 990.0);
             let exact = 1000.0 + grad.dot(&wall);
             assert!(value.corrected, "layer {layer}");
             assert!((value.rho - exact).abs() < 1e-9 * exact, "layer {layer}: {} vs {exact}", value.rho);
@@ -363,7 +384,7 @@ mod tests {
         let wall = Vector2::new(0.02 * angle.cos(), 0.02 * angle.sin()) - inward * (1.5 * dx);
         let normal = inward * (1.5 * dx);
         let sums = lattice_sums(wall + normal * 2.0, angle, grad, dx, &kernel);
-        let value = sums.value(&(normal * 2.0), 990.0, || unreachable!("the fit is well conditioned"));
+        let value = sums.value(&(normal * 2.0), 990.0);
         let exact = 1000.0 + grad.dot(&wall);
         assert!(value.corrected);
         assert!((value.rho - exact).abs() < 1e-9 * exact, "{} vs {exact}", value.rho);
@@ -380,26 +401,25 @@ mod tests {
         let dr = Vector2::new(0.0, -0.9 * kernel.support);
         let r = dr.norm();
         sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), 990.0 * dx * dx, 990.0, &Vector2::new(1.0, 0.0));
-        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0, || 995.0);
+        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0);
         assert!(!value.corrected);
         assert_eq!(value.rho, 1000.0, "suction at a free-surface wall is cut at rho0");
-        assert_eq!(sums.value(&Vector2::new(0.0, 0.01), 1000.0, || 1002.0).rho, 1002.0, "the fall-back's density");
-        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0, || unreachable!("no fluid"));
+        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0);
         assert_eq!((dry.rho, dry.vel), (1000.0, Vector2::zeros()));
         // A fit in suction is cut at rho0 too.
         let sums = lattice_sums(Vector2::new(0.0, 0.015), 0.0, Vector2::new(0.0, 0.0), dx, &kernel);
-        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0, || unreachable!("the fit is well conditioned"));
+        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0);
         assert!(fit.corrected && fit.rho == 1001.0);
     }
 
     /// The still tank's top corner, as `wall_states` sees it: hydrostatic
     /// fluid (the Tait equation, surface at y = 0.2 m) beside a side wall of
     /// three layers (surface x = 0) that rises above the water. Every wall
-    /// particle above the water line, where the ghost node's fit falls back,
-    /// gets rho0 (Adami et al.'s eq. 27 gives p <= 0 there): no push. A
-    /// Shepard density there is the fluid's below, as if under water. Below
-    /// the surface each wall particle gets the hydrostatic density of its own
-    /// height (the fit, or eq. 27 where the fit falls back).
+    /// particle above the water line gets rho0, though the Shepard density
+    /// of its ghost node is the fluid's below, as if under water; where the
+    /// fit falls back (the first layer, beside the fluid's top corner) it is
+    /// switched off (`dry`: no push). Below the surface each wall particle is
+    /// on and gets the hydrostatic density of its own height.
     #[test]
     fn a_wall_above_the_water_line_gets_rest_density() {
         let dx = 0.01;
@@ -430,10 +450,10 @@ mod tests {
         let mut rho: Vec<f64> = pos.iter().zip(&kind).map(|(x, k)| if *k == Kind::Fluid { hydrostatic(x.y) } else { 1000.0 }).collect();
         let mass: Vec<f64> = rho.iter().map(|r| r * dx * dx).collect();
         let vel = vec![Vector2::zeros(); pos.len()];
-        let (mut before, mut slip) = (Vec::new(), Vec::new());
+        let (mut before, mut slip, mut dry) = (Vec::new(), Vec::new(), Vec::new());
         fluid_prefix(&kind, &mut before);
         let read = rho.clone();
-        wall_states(&kernel, &eos, &gravity, &grid, &pos, &kind, &normal, &mass, &vel, &before, &mut rho, &mut slip);
+        wall_states(&kernel, &eos, &gravity, &grid, &pos, &kind, &normal, &mass, &vel, &before, &mut rho, &mut slip, &mut dry);
         let mut above = 0;
         for a in (0..pos.len()).filter(|&a| kind[a] == Kind::Wall) {
             let (x, ghost) = (pos[a], pos[a] + normal[a] * 2.0);
@@ -447,15 +467,52 @@ mod tests {
             }
             if x.y > surface {
                 assert_eq!(rho[a], 1000.0, "a wall particle {:.2} dx above the water line at x = {:.3}", (x.y - surface) / dx, x.x);
+                // Off where the ghost node's fit falls back (the first layer's,
+                // which reach the fluid's top corner); the fit cut at rho0 elsewhere.
+                assert!(dry[a] || GhostSums::value(&sums, &(normal[a] * 2.0), 1000.0).corrected, "{x:?}");
+                assert!(dry[a] || x.x < -dx, "the first layer above the water line is switched off: {x:?}");
                 if let Some(shepard) = sums.shepard() {
                     above += (shepard > 1000.0 + 0.5 * (hydrostatic(surface - dx) - 1000.0)) as usize;
                 }
             } else {
                 let exact = hydrostatic(x.y);
                 assert!((rho[a] - exact).abs() < 0.02 * (exact - 1000.0), "at {x:?}: {} vs {exact}", rho[a]);
+                assert!(!dry[a], "under water: {x:?}");
             }
         }
         assert!(above >= 3, "the Shepard density above the water line is the fluid's below ({above} wall particles)");
+    }
+
+    /// Fluid in tension does not make a wall dry (eq. 27 with the pressures
+    /// cut at zero): a floor under a layer of fluid in tension and a side
+    /// wall beside it stay on; a wall above that fluid is off, and so is one
+    /// whose ghost node sees no fluid.
+    #[test]
+    fn tension_does_not_make_a_wall_dry() {
+        let g = Vector2::new(0.0, -9.81);
+        let dx = 0.01;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.5 * dx, 2);
+        // Fluid on the lattice y in (0, 3 dx), every particle at -500 Pa.
+        let sums_at = |ghost: Vector2<f64>| {
+            let mut sums = HydrostaticSums::<2>::default();
+            for i in -10..10 {
+                for j in 0..3 {
+                    let x = Vector2::new((i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx);
+                    let dr = ghost - x;
+                    if dr.norm() < kernel.support {
+                        sums.add(&dr, kernel.w(dr.norm()), 999.0, -500.0);
+                    }
+                }
+            }
+            sums
+        };
+        let floor = Vector2::new(0.0, 0.5 * dx);
+        assert!(!sums_at(floor).above_water(&(floor * 2.0 - floor), &g), "the floor under it");
+        let level = Vector2::new(0.5 * dx, 0.0);
+        assert!(!sums_at(Vector2::new(-0.05, 0.5 * dx) + level * 2.0).above_water(&(level * 2.0), &g), "a side wall beside it");
+        let above = Vector2::new(0.0, -1.5 * dx);
+        assert!(sums_at(Vector2::new(0.0, 5.5 * dx) + above * 2.0).above_water(&(above * 2.0), &g), "a wall above it");
+        assert!(HydrostaticSums::<2>::default().above_water(&floor, &g), "no fluid in reach");
     }
 
     #[test]

@@ -107,6 +107,8 @@ pub struct Simulation<const D: usize> {
     records: Vec<Neighbor<D>>,
     /// The velocity the laminar term sees, where it differs from vel_pred (no-slip walls).
     viscous_velocities: Vec<SVector<f64, D>>,
+    /// Under mDBC: the wall particles above the water (see `mdbc::wall_states`), switched off in the pair loop.
+    dry_walls: Vec<bool>,
     shift: Vec<SVector<f64, D>>,
     /// Fluid particles before each row of the sorted order (mDBC's dry-range skip).
     fluid_before: Vec<u32>,
@@ -313,6 +315,7 @@ impl<const D: usize> Simulation<D> {
             rho_pred,
             records: vec![Neighbor::default(); n],
             viscous_velocities: Vec::new(),
+            dry_walls: Vec::new(),
             shift: Vec::new(),
             fluid_before: Vec::new(),
             order: Vec::with_capacity(n),
@@ -536,10 +539,25 @@ impl<const D: usize> Simulation<D> {
         if self.model.mdbc {
             let (kernel, eos, gravity) = (&self.model.kernel, &self.model.eos, &self.config.gravity);
             let before = &self.fluid_before;
-            let (rho, slip) = (&mut self.rho_pred, &mut self.viscous_velocities);
-            mdbc::wall_states(kernel, eos, gravity, &self.grid, &p.pos, &p.kind, &p.normal, &p.mass, &self.vel_pred, before, rho, slip);
+            let (rho, slip, dry) = (&mut self.rho_pred, &mut self.viscous_velocities, &mut self.dry_walls);
+            mdbc::wall_states(
+                kernel,
+                eos,
+                gravity,
+                &self.grid,
+                &p.pos,
+                &p.kind,
+                &p.normal,
+                &p.mass,
+                &self.vel_pred,
+                before,
+                rho,
+                slip,
+                dry,
+            );
         }
-        self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, &mut self.records, &mut self.acc, &mut self.drho);
+        let dry = if self.model.mdbc { &self.dry_walls[..] } else { &[] };
+        self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, dry, &mut self.records, &mut self.acc, &mut self.drho);
         // Free slip under mDBC: the laminar term sees the mirrored velocities `wall_states` left.
         let free_slip_mirror = self.model.mdbc && !self.config.no_slip && self.model.laminar.nu > 0.0;
         if !free_slip_mirror {
