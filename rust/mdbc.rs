@@ -40,7 +40,10 @@
 //! negative, with the fluid's pressures cut at zero (fluid in tension is not
 //! air: the first fluid to reach a wall at an impact is often in tension, and
 //! a wall switched off there would let it in), or where no fluid is in reach
-//! (DualSPHysics' own test). Where the fit holds, the coverage is full and
+//! (DualSPHysics' own test). A wall the fluid near its ghost node moves
+//! towards stays on: the front of an impact is not in hydrostatic balance,
+//! and a wall switched off in its way does not brake it (SPHERIC Test 2's
+//! quick run diverged at its box). Where the fit holds, the coverage is full and
 //! the wall under water, whatever the sign of the fluid's pressure: beside
 //! the tension of an impact's ringing the cut-off sums are about as often
 //! below zero as above, and walls switched off there let the Lobovsky
@@ -313,7 +316,12 @@ pub fn wall_states<const D: usize>(
             *slip = mirrored_velocity(&vel[a], &value.vel, &normal[a]);
             // The walls do not accelerate here (a_w = 0 in eq. 27): bodies
             // move by prescribed poses whose accelerations the step does not keep.
-            let off = !value.corrected && hydrostatic.above_water(&offset, gravity);
+            // Fluid that moves towards the wall (its Shepard velocity at the
+            // ghost node, relative to the wall, against the normal) is about
+            // to wet it, whatever the balance of the fluid behind it: an
+            // impact's front is not hydrostatic.
+            let approaching = (value.vel - vel[a]).dot(&normal[a]) < 0.0;
+            let off = !value.corrected && !approaching && hydrostatic.above_water(&offset, gravity);
             (if off { rho0 } else { value.rho }, off)
         })
         .collect();
@@ -419,7 +427,8 @@ mod tests {
     /// of its ghost node is the fluid's below, as if under water; where the
     /// fit falls back (the first layer, beside the fluid's top corner) it is
     /// switched off (`dry`: no push). Below the surface each wall particle is
-    /// on and gets the hydrostatic density of its own height.
+    /// on and gets the hydrostatic density of its own height. Fluid moving
+    /// towards the wall keeps the walls beside its surface on.
     #[test]
     fn a_wall_above_the_water_line_gets_rest_density() {
         let dx = 0.01;
@@ -481,6 +490,14 @@ mod tests {
             }
         }
         assert!(above >= 3, "the Shepard density above the water line is the fluid's below ({above} wall particles)");
+        // The same fluid moving towards the wall: every wall particle stays on.
+        let towards: Vec<Vector2<f64>> =
+            kind.iter().map(|k| if *k == Kind::Fluid { Vector2::new(-0.1, 0.0) } else { Vector2::zeros() }).collect();
+        let mut rho: Vec<f64> = read.clone();
+        wall_states(&kernel, &eos, &gravity, &grid, &pos, &kind, &normal, &mass, &towards, &before, &mut rho, &mut slip, &mut dry);
+        for a in (0..pos.len()).filter(|&a| kind[a] == Kind::Wall && pos[a].y < surface + dx) {
+            assert!(!dry[a], "fluid moving towards the wall keeps it on: {:?}", pos[a]);
+        }
     }
 
     /// Fluid in tension does not make a wall dry (eq. 27 with the pressures
