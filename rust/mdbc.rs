@@ -39,8 +39,11 @@
 //! the hydrostatic balance; the wall is above the water where this is
 //! negative, with the fluid's pressures cut at zero (fluid in tension is not
 //! air: the first fluid to reach a wall at an impact is often in tension, and
-//! a wall switched off there would let it in), or where no fluid is in reach
-//! (DualSPHysics' own test). A wall the fluid near its ghost node moves
+//! a wall switched off there would let it in). Unlike DualSPHysics, a wall
+//! whose ghost node sees no fluid at all stays on (at rho0): its normal may
+//! point to the dry side of a thin body (a ramp, a ball) whose wet side is
+//! within the wall particle's own reach, and the fluid leaked through such
+//! a ramp with it off. A wall the fluid near its ghost node moves
 //! towards stays on: the front of an impact is not in hydrostatic balance,
 //! and a wall switched off in its way does not brake it (SPHERIC Test 2's
 //! quick run diverged at its box). Where the fit holds, the coverage is full and
@@ -217,11 +220,13 @@ impl<const D: usize> HydrostaticSums<D> {
 
     /// Whether the wall particle `ghost_offset` = x_g - x_w from its ghost
     /// node lies above the water under the body force `force` = g - a_w
-    /// [m/s^2]: no fluid in reach, or eq. 27's pressure (of the fluid's
-    /// pressures cut at zero) negative. With r_wf = (x_g - x_f) - (x_g - x_w),
+    /// [m/s^2]: fluid in reach, and eq. 27's pressure (of the fluid's
+    /// pressures cut at zero) negative. A wall whose ghost node sees no
+    /// fluid is not decided here: it may face a dry side of a thin body
+    /// (a ramp, a ball) whose other side is wet, and stays on at rho0. With r_wf = (x_g - x_f) - (x_g - x_w),
     /// sum rho_f r_wf W = sum W rho dr - ghost_offset sum W rho.
     pub fn above_water(&self, ghost_offset: &SVector<f64, D>, force: &SVector<f64, D>) -> bool {
-        self.w <= 0.0 || self.wp + force.dot(&(self.wrho_dr - ghost_offset * self.wrho)) < 0.0
+        self.w > 0.0 && self.wp + force.dot(&(self.wrho_dr - ghost_offset * self.wrho)) < 0.0
     }
 }
 
@@ -476,10 +481,12 @@ mod tests {
             }
             if x.y > surface {
                 assert_eq!(rho[a], 1000.0, "a wall particle {:.2} dx above the water line at x = {:.3}", (x.y - surface) / dx, x.x);
-                // Off where the ghost node's fit falls back (the first layer's,
-                // which reach the fluid's top corner); the fit cut at rho0 elsewhere.
-                assert!(dry[a] || GhostSums::value(&sums, &(normal[a] * 2.0), 1000.0).corrected, "{x:?}");
-                assert!(dry[a] || x.x < -dx, "the first layer above the water line is switched off: {x:?}");
+                // Off where the ghost node's fit falls back with fluid in reach
+                // (the first layer's, which reach the fluid's top corner); the
+                // fit cut at rho0, or dry at rho0 and on, elsewhere.
+                let fell_back = !GhostSums::value(&sums, &(normal[a] * 2.0), 1000.0).corrected;
+                assert_eq!(dry[a], fell_back && sums.shepard().is_some(), "{x:?}");
+                assert!(dry[a] || x.x < -dx || sums.shepard().is_none(), "the first layer above the water line is switched off: {x:?}");
                 if let Some(shepard) = sums.shepard() {
                     above += (shepard > 1000.0 + 0.5 * (hydrostatic(surface - dx) - 1000.0)) as usize;
                 }
@@ -502,8 +509,8 @@ mod tests {
 
     /// Fluid in tension does not make a wall dry (eq. 27 with the pressures
     /// cut at zero): a floor under a layer of fluid in tension and a side
-    /// wall beside it stay on; a wall above that fluid is off, and so is one
-    /// whose ghost node sees no fluid.
+    /// wall beside it stay on; a wall above that fluid is off; one whose
+    /// ghost node sees no fluid stays on (a thin body's dry side).
     #[test]
     fn tension_does_not_make_a_wall_dry() {
         let g = Vector2::new(0.0, -9.81);
@@ -529,7 +536,7 @@ mod tests {
         assert!(!sums_at(Vector2::new(-0.05, 0.5 * dx) + level * 2.0).above_water(&(level * 2.0), &g), "a side wall beside it");
         let above = Vector2::new(0.0, -1.5 * dx);
         assert!(sums_at(Vector2::new(0.0, 5.5 * dx) + above * 2.0).above_water(&(above * 2.0), &g), "a wall above it");
-        assert!(HydrostaticSums::<2>::default().above_water(&floor, &g), "no fluid in reach");
+        assert!(!HydrostaticSums::<2>::default().above_water(&floor, &g), "no fluid in reach: not decided, on");
     }
 
     #[test]
