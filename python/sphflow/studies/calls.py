@@ -25,7 +25,6 @@ import hashlib
 import json
 import math
 import os
-import shutil
 import socket
 import time
 import traceback
@@ -37,7 +36,7 @@ import numpy as np
 
 from .._version import __version__
 from ..io import write_json
-from .task import RESULT, read_result
+from .task import RESULT, start_run_dir
 
 #: Tags of the values JSON has no form of (see the module doc).
 _ARRAY, _FLOAT, _TUPLE, _ITEMS = "__ndarray__", "__float__", "__tuple__", "__items__"
@@ -187,13 +186,9 @@ def run_call(call: dict[str, Any], key: str, run_dir: str, threads: Optional[int
     traceback in its row), not written as complete: the next study runs it
     again. A directory left by an attempt that did not finish is cleared first."""
     out = Path(run_dir)
-    done = read_result(out)
+    done = start_run_dir(out, "call.json", {"key": key, **call})
     if done is not None:
         return done
-    if out.exists():
-        shutil.rmtree(out)
-    out.mkdir(parents=True)
-    write_json(out / "call.json", {"key": key, **call})
     started = time.perf_counter()
     try:
         value = load_function(call["function"])(**decode(call["kwargs"]), threads=threads, run_dir=out)

@@ -41,6 +41,20 @@ def read_result(run_dir: Path) -> Optional[dict[str, Any]]:
         return None
 
 
+def start_run_dir(run_dir: Path, record: str, contents: dict[str, Any]) -> Optional[dict[str, Any]]:
+    """The result of a run already complete in ``run_dir``, or None after
+    making it afresh (cleared of what an attempt that did not finish left)
+    with ``contents`` written to its file ``record``, what the run is."""
+    done = read_result(run_dir)
+    if done is not None:
+        return done
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    write_json(run_dir / record, contents)
+    return None
+
+
 def _finite(value: Any) -> Any:
     return None if isinstance(value, float) and not math.isfinite(value) else value
 
@@ -102,13 +116,9 @@ def run_point(point: dict[str, Any], key: str, run_dir: str, threads: Optional[i
     an interrupted sweep) is cleared first, so the retry starts afresh.
     """
     out = Path(run_dir)
-    done = read_result(out)
+    done = start_run_dir(out, "point.json", {"key": key, **point})
     if done is not None:
         return done
-    if out.exists():
-        shutil.rmtree(out)
-    out.mkdir(parents=True)
-    write_json(out / "point.json", {"key": key, **point})
     started = time.perf_counter()
     status, error, summary = "completed", None, {}
     built: list[str] = []
