@@ -31,6 +31,10 @@ pub enum DensityDiffusion {
     /// (Fourtakas et al. 2019, Comput. Fluids 190:346), so that it does not
     /// fight the hydrostatic density gradient under gravity. Default.
     Fourtakas,
+    /// The acoustic Riemann solver's density dissipation (Zhang, Hu & Adams
+    /// 2017, J. Comput. Phys. 335:605, eq. 15) on the dynamic pressure:
+    /// D_a = sum_b V_b (p_a - p_b - rho0 g . x_ab) W'_ab / c0; no delta.
+    Riemann,
 }
 
 impl Named for DensityMethod {
@@ -45,13 +49,15 @@ impl Named for DensityMethod {
 }
 
 impl Named for DensityDiffusion {
-    const ALL: &'static [DensityDiffusion] = &[DensityDiffusion::Fourtakas, DensityDiffusion::Molteni, DensityDiffusion::None];
-    const NAMES: &'static [&'static str] = &["fourtakas", "molteni", "none"];
+    const ALL: &'static [DensityDiffusion] =
+        &[DensityDiffusion::Fourtakas, DensityDiffusion::Molteni, DensityDiffusion::Riemann, DensityDiffusion::None];
+    const NAMES: &'static [&'static str] = &["fourtakas", "molteni", "riemann", "none"];
     fn name(self) -> &'static str {
         match self {
             DensityDiffusion::None => "none",
             DensityDiffusion::Molteni => "molteni",
             DensityDiffusion::Fourtakas => "fourtakas",
+            DensityDiffusion::Riemann => "riemann",
         }
     }
 }
@@ -138,9 +144,9 @@ settings! {
         kernel: KernelKind = KernelKind::WendlandC2, unit "-", Range::Any, Model;
         /// How the density is obtained: the continuity equation, or the summation sum_b m_b W_ab (deficient at a free surface).
         density_method: DensityMethod = DensityMethod::Continuity, unit "-", Range::Any, Model;
-        /// Density diffusion: delta-SPH on the dynamic density (Fourtakas et al. 2019; assumes hydrostatic balance under gravity), delta-SPH (Molteni & Colagrossi 2009; for unsupported fluid such as free fall), or none.
+        /// Density diffusion: delta-SPH on the dynamic density (Fourtakas et al. 2019; assumes hydrostatic balance under gravity), delta-SPH (Molteni & Colagrossi 2009; for unsupported fluid such as free fall), the Riemann solver's dissipation on the dynamic pressure (Zhang et al. 2017; no delta; assumes hydrostatic balance), or none.
         diffusion: DensityDiffusion = DensityDiffusion::Fourtakas, unit "-", Range::Any, Model;
-        /// delta of the density diffusion.
+        /// delta of the delta-SPH density diffusion (fourtakas, molteni).
         delta: f64 = 0.1, unit "-", Range::NonNegative, Model;
         /// Monaghan artificial viscosity alpha between fluid particles; 0 switches it off.
         alpha: f64 = 0.1, unit "-", Range::NonNegative, Model;
@@ -205,7 +211,8 @@ impl<const D: usize> Config<D> {
             ));
         }
         let courant = self.delta * self.cfl;
-        if self.diffusion != DensityDiffusion::None && courant > MAX_DELTA_CFL {
+        let uses_delta = matches!(self.diffusion, DensityDiffusion::Molteni | DensityDiffusion::Fourtakas);
+        if uses_delta && courant > MAX_DELTA_CFL {
             return Err(SimError::invalid(
                 "delta",
                 &format!(

@@ -22,6 +22,7 @@ use crate::terms::artificial_viscosity::ArtificialViscosity;
 use crate::terms::body_force::BodyForce;
 use crate::terms::diffusion_fourtakas::HydrostaticOffset;
 use crate::terms::diffusion_molteni::DensityDiffusion;
+use crate::terms::diffusion_riemann::RiemannDissipation;
 use crate::terms::laminar_viscosity::LaminarViscosity;
 use crate::terms::riemann_pressure::RiemannPressure;
 use crate::terms::{continuity, pressure, Pair};
@@ -56,6 +57,8 @@ pub struct ForceModel<const D: usize> {
     pub diffusion: DensityDiffusion,
     /// What the density diffusion leaves out of the density difference.
     pub hydrostatic: HydrostaticOffset<D>,
+    /// The Riemann solver's density dissipation, where chosen instead of delta-SPH.
+    pub riemann_dissipation: RiemannDissipation<D>,
     pub body_force: BodyForce<D>,
     /// The instruction set of the pair loop: `Isa::detect()`, or the
     /// baseline (tests compare the two). Avx2 only where the CPU has it,
@@ -146,12 +149,16 @@ impl<const D: usize> ForceModel<D> {
         let kernel = Kernel::new(config.kernel, config.h, D);
         let (h, c0) = (config.h, config.c0);
         let diffusion = match config.diffusion {
-            DiffusionChoice::None => DensityDiffusion::off(),
+            DiffusionChoice::None | DiffusionChoice::Riemann => DensityDiffusion::off(),
             DiffusionChoice::Molteni | DiffusionChoice::Fourtakas => DensityDiffusion::new(config.delta, h, c0),
         };
         let hydrostatic = match config.diffusion {
             DiffusionChoice::Fourtakas => HydrostaticOffset::new(config.gravity, config.rho0, c0),
-            DiffusionChoice::None | DiffusionChoice::Molteni => HydrostaticOffset::none(),
+            DiffusionChoice::None | DiffusionChoice::Molteni | DiffusionChoice::Riemann => HydrostaticOffset::none(),
+        };
+        let riemann_dissipation = match config.diffusion {
+            DiffusionChoice::Riemann => RiemannDissipation::new(config.rho0, c0, config.gravity),
+            _ => RiemannDissipation::off(),
         };
         ForceModel {
             kernel,
@@ -167,6 +174,7 @@ impl<const D: usize> ForceModel<D> {
             no_slip: config.no_slip,
             diffusion,
             hydrostatic,
+            riemann_dissipation,
             body_force: BodyForce { g: config.gravity },
             isa,
         }
@@ -342,7 +350,13 @@ impl<const D: usize> ForceModel<D> {
             acc += self.laminar.acceleration(a.rho, b.rho, pair, v_ab_viscous());
         }
         // Density diffusion acts between fluid particles only.
-        let diffusion = if both_fluid { self.diffusion.rate(self.hydrostatic.psi(a.rho, b.rho, &pair.r), pair) } else { 0.0 };
+        let diffusion = if !both_fluid {
+            0.0
+        } else if self.riemann_dissipation.is_on() {
+            self.riemann_dissipation.rate(a.p_over_rho2 * a.rho * a.rho, b.p_over_rho2 * b.rho * b.rho, pair)
+        } else {
+            self.diffusion.rate(self.hydrostatic.psi(a.rho, b.rho, &pair.r), pair)
+        };
         PairRates { acc, continuity: continuity::rate(v_ab_dot_r, pair.f), diffusion }
     }
 
@@ -472,12 +486,20 @@ mod tests {
 
     /// The composition seen from both particles of a pair: the momentum
     /// terms are equal and opposite, the continuity rate the same, the
-    /// diffusion antisymmetric; every term contributes.
+    /// diffusion antisymmetric (delta-SPH's, and the Riemann solver's where
+    /// chosen); every term contributes.
     #[test]
     fn the_composed_pair_conserves_momentum_and_mass() {
+        for diffusion in [DiffusionChoice::Fourtakas, DiffusionChoice::Riemann] {
+            composed_pair_conserves_momentum_and_mass(diffusion);
+        }
+    }
+
+    fn composed_pair_conserves_momentum_and_mass(diffusion: DiffusionChoice) {
         use nalgebra::Vector2;
         let mut config = Config::new(0.01, 0.013, 20.0, Vector2::zeros(), Vector2::new(1.0, 1.0));
         config.viscosity = 1e-3;
+        config.diffusion = diffusion;
         let model = ForceModel::new(&config, Isa::Baseline);
         let record = |x: Vector2<f64>, v: Vector2<f64>, rho: f64, mass: f64| Neighbor {
             pos: x,
@@ -502,6 +524,13 @@ mod tests {
         assert!((ab.acc + ba.acc).norm() <= 1e-14 * scale, "{:?} vs {:?}", ab.acc, ba.acc);
         assert!((ab.continuity - ba.continuity).abs() <= 1e-14 * ab.continuity.abs());
         assert!((ab.diffusion + ba.diffusion).abs() <= 1e-14 * ab.diffusion.abs() && ab.diffusion != 0.0);
+        let chosen = match diffusion {
+            DiffusionChoice::Riemann => {
+                model.riemann_dissipation.rate(a.p_over_rho2 * a.rho * a.rho, b.p_over_rho2 * b.rho * b.rho, &pair_of(&a, &b))
+            }
+            _ => model.diffusion.rate(model.hydrostatic.psi(a.rho, b.rho, &(a.pos - b.pos)), &pair_of(&a, &b)),
+        };
+        assert_eq!(ab.diffusion, chosen, "{diffusion:?}: the chosen density diffusion");
         let inviscid = model.pair_rates::<false>(&a, &b, &pair_of(&a, &b), || unreachable!(), no_normal);
         assert!((inviscid.acc - ab.acc).norm() > 1e-6 * scale, "the laminar term contributes");
     }

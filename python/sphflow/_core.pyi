@@ -57,7 +57,7 @@ class Simulation:
         periodic: Optional[Sequence[bool]] = ...,
         kernel: Optional[Literal['wendland_c2', 'cubic_spline']] = ...,
         density_method: Optional[Literal['continuity', 'summation']] = ...,
-        diffusion: Optional[Literal['fourtakas', 'molteni', 'none']] = ...,
+        diffusion: Optional[Literal['fourtakas', 'molteni', 'riemann', 'none']] = ...,
         delta: Optional[float] = ...,
         alpha: Optional[float] = ...,
         wall_alpha: Optional[float] = ...,

@@ -9,7 +9,7 @@ SUPPORT_PER_H: float
 
 KernelName: TypeAlias = Literal['wendland_c2', 'cubic_spline']
 DensityMethod: TypeAlias = Literal['continuity', 'summation']
-DiffusionName: TypeAlias = Literal['fourtakas', 'molteni', 'none']
+DiffusionName: TypeAlias = Literal['fourtakas', 'molteni', 'riemann', 'none']
 
 @dataclass(frozen=True)
 class Setting:
@@ -59,9 +59,9 @@ class SolverConfig:
     kernel: Literal['wendland_c2', 'cubic_spline'] = 'wendland_c2'
     #: How the density is obtained: the continuity equation, or the summation sum_b m_b W_ab (deficient at a free surface); default 'continuity'; one of continuity, summation.
     density_method: Literal['continuity', 'summation'] = 'continuity'
-    #: Density diffusion: delta-SPH on the dynamic density (Fourtakas et al. 2019; assumes hydrostatic balance under gravity), delta-SPH (Molteni & Colagrossi 2009; for unsupported fluid such as free fall), or none; default 'fourtakas'; one of fourtakas, molteni, none.
-    diffusion: Literal['fourtakas', 'molteni', 'none'] = 'fourtakas'
-    #: delta of the density diffusion [-]; default 0.1; >= 0.
+    #: Density diffusion: delta-SPH on the dynamic density (Fourtakas et al. 2019; assumes hydrostatic balance under gravity), delta-SPH (Molteni & Colagrossi 2009; for unsupported fluid such as free fall), the Riemann solver's dissipation on the dynamic pressure (Zhang et al. 2017; no delta; assumes hydrostatic balance), or none; default 'fourtakas'; one of fourtakas, molteni, riemann, none.
+    diffusion: Literal['fourtakas', 'molteni', 'riemann', 'none'] = 'fourtakas'
+    #: delta of the delta-SPH density diffusion (fourtakas, molteni) [-]; default 0.1; >= 0.
     delta: float = 0.1
     #: Monaghan artificial viscosity alpha between fluid particles; 0 switches it off [-]; default 0.1; >= 0.
     alpha: float = 0.1

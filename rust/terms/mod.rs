@@ -22,6 +22,7 @@ pub mod body_force;
 pub mod continuity;
 pub mod diffusion_fourtakas;
 pub mod diffusion_molteni;
+pub mod diffusion_riemann;
 pub mod laminar_viscosity;
 pub mod pressure;
 pub mod riemann_pressure;

@@ -36,6 +36,8 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("mdbc, riemann, alpha 0", {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0}),
     ("mdbc, alpha 0.02", {"wall_model": "mdbc", "alpha": 0.02}),
     ("mdbc, riemann, alpha 0, density_reinit 30", {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0, "density_reinit": 30}),
+    ("mdbc, riemann, alpha 0, riemann dissipation",
+     {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0, "diffusion": "riemann"}),
 ]
 
 
