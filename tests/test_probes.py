@@ -1,6 +1,7 @@
 """Probes and gauges read what engineers measure: pressure at points and
-over a sensor's face, velocity, and the water level where the fluid's
-kernel sum falls through 1/2; live during a run and from its frames alike."""
+over a sensor's face, velocity, and the water level (a wave gauge's wetted
+length: the height where the fluid's kernel sum falls through 1/2 under one
+free surface); live during a run and from its frames alike."""
 
 import csv
 
@@ -57,6 +58,26 @@ def test_the_level_gauge_finds_the_free_surface(tank):
     assert c[0] == pytest.approx(0.5, abs=1e-3)
     dry = WaterLevelGauge(scene.config, [[0.5]], bottom=depth + 0.1, top=depth + 0.3).measure(state)
     assert dry[0] == depth + 0.1
+
+
+def test_spray_above_the_water_adds_its_thickness_to_the_level_not_its_height(tank):
+    """A sheet of spray (4 spacings thick, 8 spacings above the still water)
+    crossing the gauge's line adds what it would wet on a wave gauge's wire:
+    its own thickness (within a spacing, the kernel's smearing of its two
+    surfaces), not the height of its top, which the highest crossing of 1/2
+    would read. A line beside the sheet reads the water alone."""
+    scene, state = tank
+    depth, dx = scene.params["depth"], scene.config.spacing
+    fluid = state.kinds == 0
+    sheet = np.stack(np.meshgrid(np.arange(0.3, 0.6, dx), depth + 8 * dx + dx * np.arange(4)), axis=-1).reshape(-1, 2)
+    volume = np.mean(state.masses[fluid] / state.densities[fluid])
+    n = len(sheet)
+    spray = ParticleState(np.vstack([state.positions, sheet]), np.vstack([state.velocities, np.zeros((n, 2))]),
+                          np.concatenate([state.densities, np.full(n, RHO0)]), np.concatenate([state.pressures, np.zeros(n)]),
+                          np.concatenate([state.masses, np.full(n, RHO0 * volume)]), np.concatenate([state.kinds, np.zeros(n, np.uint8)]))
+    level = WaterLevelGauge(scene.config, [[0.45], [0.9]], bottom=0.0, top=0.9).measure(spray)
+    assert abs(level[0] - (depth + 4 * dx)) < dx, (level, depth)
+    assert abs(level[1] - depth) < 0.05 * dx, level
 
 
 def test_live_probes_and_frames_agree_and_write_their_files(tmp_path):

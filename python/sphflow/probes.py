@@ -4,10 +4,13 @@ from a finished run's frames.
 - :class:`PressureProbe`: pressure at points [Pa], or averaged over a
   sensor's face (a segment in 2D, a disc in 3D, of a given diameter).
 - :class:`VelocityProbe`: velocity at points [m/s].
-- :class:`WaterLevelGauge`: the water level along a vertical line [m]: the
-  height where the fluid's kernel sum sum_b V_b W(x - x_b) falls through one
-  half (a lattice's top layer sits half a spacing below it), the gauge the
-  experiments use, instead of the highest particle.
+- :class:`WaterLevelGauge`: the water level along a vertical line [m], as
+  the experiments' wave gauges measure it: the wetted length of the line
+  (a resistance or capacitance gauge's wire conducts where it is under
+  water), so that under one free surface it is the height where the fluid's
+  kernel sum sum_b V_b W(x - x_b) falls through one half (a lattice's top
+  layer sits half a spacing below it), and spray above adds only its own
+  wetted length, not its height.
 
 Each is a run probe (``sphflow.run(scene, out, t_end, probes=[...])``) that
 writes ``NAME.csv`` and ``NAME.png`` and returns its summary entry; the same
@@ -148,7 +151,12 @@ class PointSums:
     @property
     def wet(self) -> NDArray[np.bool_]:
         """Whether the fluid fills at least half of the non-wall space around each point (the module doc)."""
-        return (self.c_fluid > 0) & (self.c_fluid >= 0.5 * np.clip(1.0 - self.c_wall, 0.0, 1.0))
+        return self.wet_margin >= 0
+
+    @property
+    def wet_margin(self) -> NDArray[np.float64]:
+        """c_fluid - (1 - c_wall) / 2: >= 0 where the point is wet; -1 where no fluid reaches it."""
+        return np.where(self.c_fluid > 0, self.c_fluid - 0.5 * np.clip(1.0 - self.c_wall, 0.0, 1.0), -1.0)
 
 
 def _check_rate(rate: Any) -> Optional[float]:
@@ -425,12 +433,16 @@ class VelocityProbe(_Probe):
 
 
 class WaterLevelGauge(_Probe):
-    """The water level [m] (the height of the free surface, on the last axis)
-    along vertical lines through ``positions`` (M, D-1) [m] (x in 2D, (x, y)
-    in 3D), between ``bottom`` and ``top`` [m]: the highest height where the
-    fluid's kernel sum falls through 1/2, found on points a quarter spacing
-    apart and linearly interpolated between them. A line with no water above
-    ``bottom`` reads ``bottom``. ``rate`` as for :class:`PressureProbe`."""
+    """The water level [m] (on the last axis) along vertical lines through
+    ``positions`` (M, D-1) [m] (x in 2D, (x, y) in 3D), between ``bottom``
+    and ``top`` [m], read as a resistance or capacitance wave gauge reads it:
+    ``bottom`` plus the line's wetted length, its length where the point is
+    wet (the module doc: c_fluid >= (1 - c_wall) / 2), found on points a
+    quarter spacing apart and linearly interpolated between them. Under one
+    free surface that is its height (the fluid's kernel sum falls through
+    1/2 there); a droplet or sheet of spray crossing the line above adds its
+    own thickness, as it would on the gauge's wire, not its height. A line
+    with no water reads ``bottom``. ``rate`` as for :class:`PressureProbe`."""
 
     quantity, unit, kind = "water level", "m", "level"
 
@@ -448,9 +460,9 @@ class WaterLevelGauge(_Probe):
         self._query = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
-        colour = sums.c_fluid.reshape(sums.c_fluid.shape[:-1] + (len(self.positions), len(self.heights)))
-        levels = [_last_crossing(self.heights, c, 0.5) for c in colour.reshape(-1, len(self.heights))]
-        return np.array(levels).reshape(colour.shape[:-1])
+        margin = sums.wet_margin
+        lines = margin.reshape(margin.shape[:-1] + (len(self.positions), len(self.heights)))
+        return self.bottom + wetted_length(self.heights, lines)
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()
@@ -458,15 +470,15 @@ class WaterLevelGauge(_Probe):
         return spec
 
 
-def _last_crossing(z: NDArray[np.float64], c: NDArray[np.float64], level: float) -> float:
-    """The highest z where c falls through ``level`` (linear between samples); z[0] if c never reaches it."""
-    wet = np.flatnonzero(c >= level)
-    if len(wet) == 0:
-        return float(z[0])
-    k = wet[-1]
-    if k == len(z) - 1:
-        return float(z[-1])
-    return float(z[k] + (c[k] - level) / (c[k] - c[k + 1]) * (z[k + 1] - z[k]))
+def wetted_length(z: NDArray[np.float64], margin: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The length of the line z (n,) where ``margin`` (..., n) >= 0, with the
+    crossings linearly interpolated between the samples: (...)."""
+    m0, m1 = margin[..., :-1], margin[..., 1:]
+    wet0, wet1 = m0 >= 0, m1 >= 0
+    # Where one end is wet, the wet part of the interval runs from it to the zero of the line through both.
+    crossing = np.maximum(m0, m1) / np.where(wet0 != wet1, np.abs(m0 - m1), 1.0)
+    share = np.where(wet0 & wet1, 1.0, np.where(wet0 != wet1, crossing, 0.0))
+    return np.sum(share * np.diff(z), axis=-1)
 
 
 def fluid_colour(state: ParticleState, points: ArrayLike, h: float, kernel: str = "wendland_c2") -> NDArray[np.float64]:

@@ -38,8 +38,8 @@ class ColumnProbe:
     """The column of a dam-break run at every sample (the summary's "column"):
     the surge front x_front [m], the residual height at the back wall by the
     particles [m], and by a level gauge one spacing off the back wall (the
-    height where the fluid's kernel sum falls through 1/2, as the
-    experiments' gauges read it) [m]."""
+    wetted length of the line, as the experiments' wave gauges read it:
+    :class:`sphflow.probes.WaterLevelGauge`) [m]."""
 
     def __init__(self, scene) -> None:
         self.kinds, self.dx = scene.kinds, float(scene.params["dx"])
