@@ -26,9 +26,9 @@ SETTLE_S = 1.0
 WALL_POINTS = np.array([[LENGTH / 2, 0.0], [0.0, DEPTH / 2], [0.0, DEPTH / 4], [LENGTH, 0.1 * DEPTH]])
 
 
-@pytest.fixture(scope="module")
-def settled():
-    scene = still_tank(dx=DX, length=LENGTH, depth=DEPTH, wall_model="mdbc", no_slip=False)
+def settle(**options):
+    """The still tank under mDBC with ``options``, settled; its wall probe sampled over the second half."""
+    scene = still_tank(dx=DX, length=LENGTH, depth=DEPTH, wall_model="mdbc", no_slip=False, **options)
     sim = scene.simulation()
     probe = PressureProbe(scene.config, WALL_POINTS)
     # The static pressure: the mean of ten samples over the second half of the
@@ -37,6 +37,11 @@ def settled():
         sim.advance_to(float(t))
         probe.sample(sim.time, sim)
     return scene, sim, probe
+
+
+@pytest.fixture(scope="module")
+def settled():
+    return settle()
 
 
 def test_the_tank_builder_gives_each_wall_particle_its_vector_to_the_surface():
@@ -73,7 +78,17 @@ def test_mdbc_without_normals_is_refused_naming_them():
 
 
 def test_mdbc_reads_the_hydrostatic_pressure_on_the_wall_face(settled):
-    scene, sim, probe = settled
+    assert_hydrostatic_wall_pressure(*settled)
+
+
+def test_the_riemann_scheme_keeps_the_hydrostatic_wall_pressure():
+    """Zhang, Hu & Adams' scheme whole (the Riemann pressure and its density
+    dissipation, no artificial viscosity): its dissipation acts on the
+    dynamic pressure only, so the column stays hydrostatic to the same bound."""
+    assert_hydrostatic_wall_pressure(*settle(pressure_scheme="riemann", diffusion="riemann", alpha=0.0))
+
+
+def assert_hydrostatic_wall_pressure(scene, sim, probe):
     rho_g = scene.params["rho0"] * scene.params["g"]
     # The static pressure of the column's actual weight: its fluid is compressed
     # by up to g depth / c0^2 = 0.5% at the bottom, so it weighs about 0.25% more
