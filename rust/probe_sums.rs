@@ -22,9 +22,10 @@ use crate::kernel::Kernel;
 use crate::particles::{Kind, Particles};
 
 /// Condition number (2-norm) of the scaled moment matrix above which the
-/// corrected interpolant falls back to Shepard's (as sphflow.interpolation's
-/// MAX_CONDITION).
-pub const MAX_CONDITION: f64 = 1e6;
+/// corrected interpolant falls back to Shepard's: ten times the worst
+/// complete neighbourhood, as sphflow.interpolation's MAX_CONDITION (whose
+/// comment says why).
+pub const MAX_CONDITION: f64 = 1e3;
 
 /// The sums at one point (zeros where no fluid particle is in reach).
 #[derive(Clone, Copy, Debug, PartialEq)]

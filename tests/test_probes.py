@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import sphflow
-from sphflow.probes import SENSOR_POINTS_2D, PressureProbe, VelocityProbe, WaterLevelGauge, fluid_colour, probe_run
+from sphflow.probes import SENSOR_POINTS_2D, PointSums, PressureProbe, VelocityProbe, WaterLevelGauge, fluid_colour, probe_run
 from sphflow.scenarios import still_tank
 from sphflow.state import ParticleState
 
@@ -129,3 +129,27 @@ def test_a_probe_on_a_wetted_wall_reads_the_fluid_beside_it():
     on_wall = PressureProbe(scene.config, np.stack([np.zeros(3), z], axis=1)).measure(state)
     inside = PressureProbe(scene.config, np.stack([np.full(3, 0.5), z], axis=1)).measure(state)
     np.testing.assert_allclose(on_wall, inside, rtol=0, atol=0.005 * RHO0 * G * depth)
+
+
+def test_a_fit_through_a_sheet_of_aligned_particles_falls_back_to_shepard(tank):
+    """Four fluid particles in a line along the left wall, zigzagging by a
+    fiftieth of a spacing, at -5 and +5 kPa: the linear fit's moment matrix
+    is ill-conditioned (about 7e3) and its extrapolation onto the wall face
+    would read -125 kPa; the probe reads Shepard's mean instead, inside the
+    particles' range. A complete neighbourhood on the same face stays exact
+    (the tests above)."""
+    scene, state = tank
+    dx, h = scene.config.spacing, scene.config.h
+    walls = state.kinds == sphflow.WALL
+    zigzag = 0.02 * dx * np.array([-1.0, 1.0, -1.0, 1.0])
+    sheet = np.stack([0.5 * dx + zigzag, 0.2 + dx * np.arange(4)], axis=1)
+    p_sheet = np.where(zigzag < 0, -5000.0, 5000.0)
+    n_wall = int(walls.sum())
+    positions = np.vstack([state.positions[walls], sheet])
+    sparse = ParticleState(positions, np.zeros_like(positions), np.full(len(positions), RHO0),
+                           np.concatenate([np.zeros(n_wall), p_sheet]), np.full(len(positions), RHO0 * dx * dx),
+                           np.concatenate([np.ones(n_wall, np.uint8), np.zeros(4, np.uint8)]))
+    point = np.array([[0.0, 0.2 + 1.5 * dx]])
+    assert PointSums.of_state(sparse, point, h, "wendland_c2").wet[0]
+    p = PressureProbe(scene.config, point).measure(sparse)[0]
+    assert -5000.0 <= p <= 5000.0, p

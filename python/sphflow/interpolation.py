@@ -67,8 +67,11 @@ CUT_LEVEL = 0.5
 CHUNK = 20_000
 
 #: Condition number of the scaled moment matrix above which the linear
-#: correction falls back to Shepard.
-MAX_CONDITION = 1e6
+#: correction falls back to Shepard: ten times the worst complete
+#: neighbourhood (a 3D tank's corner; docs/probes.md has the measured
+#: values), so that a fit through a sheet of a few nearly aligned particles
+#: is not extrapolated onto the point.
+MAX_CONDITION = 1e3
 
 
 @dataclass(frozen=True)
