@@ -78,3 +78,17 @@ def test_the_riemann_walls_do_not_delay_the_impact(riemann_impact):
     assert abs(c["arrival"]["error"]) <= scene.params["h"] / HEIGHT, c["arrival"]
     for gauge, rms in c["level_rms"].items():
         assert rms <= 0.05, (gauge, rms)
+
+
+def test_a_diverging_variant_gives_its_record_so_far_and_a_failing_row():
+    """A variant that diverges (here a density window, 0.995-1.006, that
+    the collapsing column leaves within a few hundred steps) is a result of the full report, not an abort
+    of the validation: its record up to the divergence, and a "time
+    reached" row below the planned end that fails, with the error's message."""
+    from sphflow.scenarios.lobovsky.validation import _rows, run_one
+
+    r = run_one(DX, T_END, {"density_window": (0.995, 1.006)}, threads=1)
+    assert "diverged" in r["rec"]["diverged"] and len(r["rec"]["T"]) >= 1
+    rows = _rows("narrow window", r, "H/dx = 30", {"run"}, 0.05, T_END)
+    reached, = [row for row in rows if row.metric.startswith("time reached")]
+    assert reached.value < T_END and not reached.passed and "diverged" in reached.details["note"]

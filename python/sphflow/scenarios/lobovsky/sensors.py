@@ -56,7 +56,10 @@ def near_wall_state(sim: "Simulation", x_min: float) -> ParticleState | None:
 def record(scene: "Scene", sim: "Simulation", t_end: float) -> dict[str, NDArray[np.float64]]:
     """Step ``sim`` to t_end [s]: the sensors' pressures every step and the
     gauges' levels every 1/GAUGE_HZ, scaled as the data are: T = t sqrt(g/H),
-    p / (rho0 g H), h / H."""
+    p / (rho0 g H), h / H. A run that diverges gives its record up to there,
+    and the DivergenceError's message as ``diverged`` ("" if it did not)."""
+    from ...simulation import DivergenceError
+
     H, g, rho0 = scene.params["height"], scene.params["g"], scene.params["rho0"]
     sensors, gauges = sensor_probe(scene), gauge_probe(scene)
     x_min = scene.params["tank_length"] - 2.5 * scene.config.h * 2.0
@@ -69,13 +72,18 @@ def record(scene: "Scene", sim: "Simulation", t_end: float) -> dict[str, NDArray
         p.append(np.zeros(len(sensors.columns)) if state is None else sensors.measure(state))
 
     sample()
+    diverged = ""
     while sim.time < t_end:
         if sim.time >= next_frame - 1e-12:
             gauges.record(sim.time, ParticleState.from_simulation(sim))
             next_frame += 1.0 / GAUGE_HZ
-        sim.step(1)
+        try:
+            sim.step(1)
+        except DivergenceError as err:
+            diverged = str(err)
+            break
         sample()
     ts, ps = np.array(t), np.array(p)
     tg, hg = gauges.table()
     scale = math.sqrt(g / H)
-    return {"T": ts * scale, "p": ps / (rho0 * g * H), "T_gauge": tg * scale, "h": hg / H}
+    return {"T": ts * scale, "p": ps / (rho0 * g * H), "T_gauge": tg * scale, "h": hg / H, "diverged": diverged}

@@ -56,7 +56,7 @@ def run_one(dx: float, T_end: float, settings: dict[str, Any], *, threads: Optio
     return dict(rec=rec, cmp=compare(rec), wall=wall, n=n, h=scene.params["h"], steps=sim.n_steps, rate=n * sim.n_steps / sim.stats()["wall_s"])
 
 
-def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol: float) -> list[CaseResult]:
+def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol: float, T_end: float) -> list[CaseResult]:
     c, wall = r["cmp"], r["wall"]
     case = f"Lobovsky ({name})"
     rows = []
@@ -83,6 +83,10 @@ def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol
         rows.append(CaseResult(case, REFERENCE + ", wave gauges", f"RMS (h - h_exp)/H at {gauge}, T <= {min(7.0, c['T_end']):.1f}", rms,
                                LEVEL_RMS_MAX if "levels" in bounded else None, res, wall, kind="max" if "levels" in bounded else "info",
                                chart="lobovsky.png"))
+    diverged = r["rec"].get("diverged", "")
+    rows.append(CaseResult(case, "the run", "time reached, T" + (" (diverged: see the note)" if diverged else ""), round(c["T_end"], 6),
+                           T_end if "run" in bounded else None, res, wall, kind="min" if "run" in bounded else "info",
+                           details={"note": diverged} if diverged else {}))
     rows.append(CaseResult(case, "cost", "particle-steps per second", r["rate"], None, res, wall, kind="info"))
     return rows
 
@@ -95,9 +99,9 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
     from ...validation.tasks import run_tasks
 
     if quick:
-        dx, T_end, variants, bounded = 0.01, 3.2, VARIANTS[:1], {"arrival", "levels"}
+        dx, T_end, variants, bounded = 0.01, 3.2, VARIANTS[:1], {"arrival", "levels", "run"}
     else:
-        dx, T_end, variants, bounded = 0.005, 7.0, VARIANTS, {"peaks", "arrival", "ringing", "band", "levels"}
+        dx, T_end, variants, bounded = 0.005, 7.0, VARIANTS, {"peaks", "arrival", "ringing", "band", "levels", "run"}
     results, runs = [], {}
     done = run_tasks("lobovsky", out, [Call(run_one, {"dx": dx, "T_end": T_end, "settings": settings}, name) for name, settings in variants],
                      scheduler=scheduler, threads_per_run=threads_per_run)
@@ -108,7 +112,7 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
         # (u ~ 2 sqrt(g H)) crosses in h / H in T: the 0.03 where
         # that is finer (H/dx >= 50), h / H at the CI size.
         arrival_tol = max(ARRIVAL_TOL, r["h"] / HEIGHT)
-        results += _rows(name, r, res, bounded if name == "default" else set(), arrival_tol)
+        results += _rows(name, r, res, bounded if name == "default" else set(), arrival_tol, T_end)
     _chart(out / "lobovsky.png", runs)
     return results
 
