@@ -153,3 +153,22 @@ def test_a_fit_through_a_sheet_of_aligned_particles_falls_back_to_shepard(tank):
     assert PointSums.of_state(sparse, point, h, "wendland_c2").wet[0]
     p = PressureProbe(scene.config, point).measure(sparse)[0]
     assert -5000.0 <= p <= 5000.0, p
+
+
+def test_a_gauge_starting_inside_the_floor_reads_the_same_level(tank):
+    """The probe tables' default bottom is the domain's, below the floor's
+    surface among the wall particles: the gauge reads the same water level
+    from there as from the floor's surface, and a line above dry floor reads
+    the floor."""
+    scene, state = tank
+    depth, dx = scene.params["depth"], scene.config.spacing
+    bottom = scene.config.domain_lo[-1]
+    assert bottom < -dx
+    from_floor = WaterLevelGauge(scene.config, [[0.5]], bottom=0.0, top=0.7).measure(state)[0]
+    from_inside = WaterLevelGauge(scene.config, [[0.5]], bottom=bottom, top=0.7).measure(state)[0]
+    assert from_inside == pytest.approx(from_floor, abs=0.05 * dx) and abs(from_floor - depth) < 0.05 * dx
+    dry = ParticleState(state.positions[state.kinds == sphflow.WALL], state.velocities[state.kinds == sphflow.WALL],
+                        state.densities[state.kinds == sphflow.WALL], state.pressures[state.kinds == sphflow.WALL],
+                        state.masses[state.kinds == sphflow.WALL], state.kinds[state.kinds == sphflow.WALL])
+    empty = WaterLevelGauge(scene.config, [[0.5]], bottom=bottom, top=0.7).measure(dry)[0]
+    assert abs(empty) <= dx / 2, empty

@@ -442,7 +442,9 @@ class WaterLevelGauge(_Probe):
     free surface that is its height (the fluid's kernel sum falls through
     1/2 there); a droplet or sheet of spray crossing the line above adds its
     own thickness, as it would on the gauge's wire, not its height. A line
-    with no water reads ``bottom``. ``rate`` as for :class:`PressureProbe`."""
+    with no water reads ``bottom``, or the floor's surface where it starts
+    inside the floor (whose length counts as under the water). ``rate`` as
+    for :class:`PressureProbe`."""
 
     quantity, unit, kind = "water level", "m", "level"
 
@@ -460,9 +462,22 @@ class WaterLevelGauge(_Probe):
         self._query = np.concatenate([np.repeat(self.positions, n, axis=0), np.tile(self.heights, m)[:, None]], axis=1)
 
     def evaluate(self, sums: PointSums) -> NDArray[np.float64]:
-        margin = sums.wet_margin
-        lines = margin.reshape(margin.shape[:-1] + (len(self.positions), len(self.heights)))
-        return self.bottom + wetted_length(self.heights, lines)
+        shape = sums.c_fluid.shape[:-1] + (len(self.positions), len(self.heights))
+        margin = sums.wet_margin.reshape(shape)
+        c_fluid, c_wall = sums.c_fluid.reshape(shape), sums.c_wall.reshape(shape)
+        # A line that starts below the floor's surface (the default bottom of
+        # a probe table is the domain's) counts its length there as under the
+        # water, as a gauge reads from the floor up: the points up to the
+        # first one outside the walls, if that stretch (points without fluid,
+        # then wall) holds a wall at all.
+        in_wall = c_wall >= 0.5
+        before_wall = ~np.logical_or.accumulate(in_wall, axis=-1)
+        below = np.logical_and.accumulate(in_wall | (before_wall & (c_fluid == 0)), axis=-1)
+        in_floor = below & np.any(below & in_wall, axis=-1, keepdims=True)
+        # In the wall the margin is c_wall - 1/2, so that the floor's part
+        # ends at its surface (c_wall = 1/2) also where no water lies on it.
+        floor_margin = np.where(in_wall, c_wall - 0.5, 1.0)
+        return self.bottom + wetted_length(self.heights, np.where(in_floor, floor_margin, margin))
 
     def spec(self) -> dict[str, Any]:
         spec = self._base_spec()
