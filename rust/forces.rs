@@ -303,10 +303,13 @@ impl<const D: usize> ForceModel<D> {
     /// The terms of one pair within the support, composed: the one place
     /// that says which physics the pair loop sums. `LAMINAR` adds the laminar
     /// viscosity, whose velocities `v_ab_viscous` the loop reads only then.
-    /// `wall_normal` gives the wall particle's vector to the wall surface on
-    /// a fluid-wall pair (read by the Riemann term only).
+    /// `RIEMANN_DISSIPATION` takes the Riemann solver's density dissipation
+    /// instead of delta-SPH (chosen when the loop is compiled, so that the
+    /// default loop carries no test for it). `wall_normal` gives the wall
+    /// particle's vector to the wall surface on a fluid-wall pair (read by
+    /// the Riemann term only).
     #[inline(always)]
-    pub fn pair_rates<const LAMINAR: bool>(
+    pub fn pair_rates<const LAMINAR: bool, const RIEMANN_DISSIPATION: bool>(
         &self,
         a: &Neighbor<D>,
         b: &Neighbor<D>,
@@ -352,7 +355,7 @@ impl<const D: usize> ForceModel<D> {
         // Density diffusion acts between fluid particles only.
         let diffusion = if !both_fluid {
             0.0
-        } else if self.riemann_dissipation.is_on() {
+        } else if RIEMANN_DISSIPATION {
             self.riemann_dissipation.rate(a.p_over_rho2 * a.rho * a.rho, b.p_over_rho2 * b.rho * b.rho, pair)
         } else {
             self.diffusion.rate(self.hydrostatic.psi(a.rho, b.rho, &pair.r), pair)
@@ -383,14 +386,29 @@ impl<const D: usize> ForceModel<D> {
     #[inline(always)]
     fn with_laminar(&self, stripe: &Stripe, input: PassInput<'_, D>, out: StripeOut<'_, D>, dw_over_r: impl Fn(f64) -> f64) {
         if self.laminar.nu > 0.0 {
-            self.with_periodic::<true>(stripe, input, out, dw_over_r)
+            self.with_dissipation::<true>(stripe, input, out, dw_over_r)
         } else {
-            self.with_periodic::<false>(stripe, input, out, dw_over_r)
+            self.with_dissipation::<false>(stripe, input, out, dw_over_r)
         }
     }
 
     #[inline(always)]
-    fn with_periodic<const LAMINAR: bool>(
+    fn with_dissipation<const LAMINAR: bool>(
+        &self,
+        stripe: &Stripe,
+        input: PassInput<'_, D>,
+        out: StripeOut<'_, D>,
+        dw_over_r: impl Fn(f64) -> f64,
+    ) {
+        if self.riemann_dissipation.is_on() {
+            self.with_periodic::<LAMINAR, true>(stripe, input, out, dw_over_r)
+        } else {
+            self.with_periodic::<LAMINAR, false>(stripe, input, out, dw_over_r)
+        }
+    }
+
+    #[inline(always)]
+    fn with_periodic<const LAMINAR: bool, const RIEMANN_DISSIPATION: bool>(
         &self,
         stripe: &Stripe,
         input: PassInput<'_, D>,
@@ -398,9 +416,9 @@ impl<const D: usize> ForceModel<D> {
         dw_over_r: impl Fn(f64) -> f64,
     ) {
         if input.grid.any_periodic() {
-            self.stripe_rates::<LAMINAR, true>(stripe, input, out, dw_over_r)
+            self.stripe_rates::<LAMINAR, RIEMANN_DISSIPATION, true>(stripe, input, out, dw_over_r)
         } else {
-            self.stripe_rates::<LAMINAR, false>(stripe, input, out, dw_over_r)
+            self.stripe_rates::<LAMINAR, RIEMANN_DISSIPATION, false>(stripe, input, out, dw_over_r)
         }
     }
 
@@ -408,7 +426,7 @@ impl<const D: usize> ForceModel<D> {
     /// to `out` = (acceleration, density rate, index of their first element).
     /// PERIODIC takes separations to the nearest image.
     #[inline(always)]
-    fn stripe_rates<const LAMINAR: bool, const PERIODIC: bool>(
+    fn stripe_rates<const LAMINAR: bool, const RIEMANN_DISSIPATION: bool, const PERIODIC: bool>(
         &self,
         stripe: &Stripe,
         input: PassInput<'_, D>,
@@ -462,7 +480,7 @@ impl<const D: usize> ForceModel<D> {
                     let pair = Pair { r: r_batch[k], r2: r2_batch[k], f: f_batch[k], rho_sum: rho_sum_batch[k], inv: inv_batch[k] };
                     // The wall's normal: a's where a is the wall.
                     let wall_normal = || if me.fluid_volume > 0.0 { normals[b] } else { normals[a] };
-                    let rates = self.pair_rates::<LAMINAR>(&me, nb, &pair, || visc_vel[a] - visc_vel[b], wall_normal);
+                    let rates = self.pair_rates::<LAMINAR, RIEMANN_DISSIPATION>(&me, nb, &pair, || visc_vel[a] - visc_vel[b], wall_normal);
                     // Momentum terms are antisymmetric: b gets the opposite, per unit mass of a.
                     acc_a += rates.acc * nb.mass;
                     acc_out[b - offset] -= rates.acc * me.mass;
@@ -490,12 +508,12 @@ mod tests {
     /// chosen); every term contributes.
     #[test]
     fn the_composed_pair_conserves_momentum_and_mass() {
-        for diffusion in [DiffusionChoice::Fourtakas, DiffusionChoice::Riemann] {
-            composed_pair_conserves_momentum_and_mass(diffusion);
-        }
+        composed_pair_conserves_momentum_and_mass::<false>(DiffusionChoice::Fourtakas);
+        composed_pair_conserves_momentum_and_mass::<true>(DiffusionChoice::Riemann);
     }
 
-    fn composed_pair_conserves_momentum_and_mass(diffusion: DiffusionChoice) {
+    /// `RD`: the loop compiled for the Riemann dissipation, as `diffusion` chooses it.
+    fn composed_pair_conserves_momentum_and_mass<const RD: bool>(diffusion: DiffusionChoice) {
         use nalgebra::Vector2;
         let mut config = Config::new(0.01, 0.013, 20.0, Vector2::zeros(), Vector2::new(1.0, 1.0));
         config.viscosity = 1e-3;
@@ -518,8 +536,8 @@ mod tests {
             Pair { r, r2, f: model.kernel.dw_over_r(r2.sqrt()), rho_sum: x.rho + y.rho, inv: 1.0 / ((r2 + eta2) * (x.rho + y.rho)) }
         };
         let no_normal = || unreachable!("a fluid pair");
-        let ab = model.pair_rates::<true>(&a, &b, &pair_of(&a, &b), || a.vel - b.vel, no_normal);
-        let ba = model.pair_rates::<true>(&b, &a, &pair_of(&b, &a), || b.vel - a.vel, no_normal);
+        let ab = model.pair_rates::<true, RD>(&a, &b, &pair_of(&a, &b), || a.vel - b.vel, no_normal);
+        let ba = model.pair_rates::<true, RD>(&b, &a, &pair_of(&b, &a), || b.vel - a.vel, no_normal);
         let scale = ab.acc.norm();
         assert!((ab.acc + ba.acc).norm() <= 1e-14 * scale, "{:?} vs {:?}", ab.acc, ba.acc);
         assert!((ab.continuity - ba.continuity).abs() <= 1e-14 * ab.continuity.abs());
@@ -531,7 +549,7 @@ mod tests {
             _ => model.diffusion.rate(model.hydrostatic.psi(a.rho, b.rho, &(a.pos - b.pos)), &pair_of(&a, &b)),
         };
         assert_eq!(ab.diffusion, chosen, "{diffusion:?}: the chosen density diffusion");
-        let inviscid = model.pair_rates::<false>(&a, &b, &pair_of(&a, &b), || unreachable!(), no_normal);
+        let inviscid = model.pair_rates::<false, RD>(&a, &b, &pair_of(&a, &b), || unreachable!(), no_normal);
         assert!((inviscid.acc - ab.acc).norm() > 1e-6 * scale, "the laminar term contributes");
     }
 
@@ -570,8 +588,8 @@ mod tests {
             let mut total = Vector2::zeros();
             for x_w in walls {
                 let wall = record(x_w, Vector2::zeros(), 1003.0, false);
-                let fw = model.pair_rates::<false>(&fluid, &wall, &pair_of(&fluid, &wall), || unreachable!(), || normal);
-                let wf = model.pair_rates::<false>(&wall, &fluid, &pair_of(&wall, &fluid), || unreachable!(), || normal);
+                let fw = model.pair_rates::<false, false>(&fluid, &wall, &pair_of(&fluid, &wall), || unreachable!(), || normal);
+                let wf = model.pair_rates::<false, false>(&wall, &fluid, &pair_of(&wall, &fluid), || unreachable!(), || normal);
                 assert!((fw.acc + wf.acc).norm() <= 1e-14 * fw.acc.norm(), "momentum: {:?} vs {:?}", fw.acc, wf.acc);
                 total += fw.acc;
             }
@@ -604,7 +622,7 @@ mod tests {
         let r2 = r.norm_squared();
         let eta2 = ETA2_PER_H2 * model.kernel.h * model.kernel.h;
         let pair = Pair { r, r2, f: model.kernel.dw_over_r(r2.sqrt()), rho_sum: 2001.0, inv: 1.0 / ((r2 + eta2) * 2001.0) };
-        let rates = model.pair_rates::<false>(&records[0], &records[1], &pair, || unreachable!(), || Vector2::new(0.0, -0.004));
+        let rates = model.pair_rates::<false, false>(&records[0], &records[1], &pair, || unreachable!(), || Vector2::new(0.0, -0.004));
         assert!(rates.acc.norm() > 0.0, "the fluid's own pressure would push against it");
         assert_eq!(rates.acc * records[1].mass, Vector2::zeros(), "what the fluid particle gets from the dry wall");
     }
