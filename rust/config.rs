@@ -106,6 +106,27 @@ impl Named for PressureScheme {
     }
 }
 
+/// Where the fluid may hold tension (a pressure below zero).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tension {
+    /// Wherever the equation of state gives it.
+    Everywhere,
+    /// In the bulk only: a fluid particle whose support is cut by a free
+    /// surface has a pressure of at least zero (`free_surface`).
+    Bulk,
+}
+
+impl Named for Tension {
+    const ALL: &'static [Tension] = &[Tension::Everywhere, Tension::Bulk];
+    const NAMES: &'static [&'static str] = &["everywhere", "bulk"];
+    fn name(self) -> &'static str {
+        match self {
+            Tension::Everywhere => "everywhere",
+            Tension::Bulk => "bulk",
+        }
+    }
+}
+
 /// Gravity of magnitude g [m/s^2] down the last axis (-y in 2D, -z in 3D).
 fn down_the_last_axis<const D: usize>(g: f64) -> SVector<f64, D> {
     let mut gravity = SVector::zeros();
@@ -156,6 +177,8 @@ settings! {
         wall_model: WallModel = WallModel::Dbc, unit "-", Range::Any, Model;
         /// Pressure term: symmetric (Monaghan 1992), or with the low-dissipation Riemann pressure of Zhang, Hu & Adams (2017), which damps the acoustic spike of impacts.
         pressure_scheme: PressureScheme = PressureScheme::Symmetric, unit "-", Range::Any, Model;
+        /// Where the fluid may pull (p < 0): everywhere, or in the bulk only (bulk: a particle whose kernel sum sum_b V_b W_ab is below 0.97, at a free surface or in a splash, has p >= 0, as water cannot pull on the air).
+        tension: Tension = Tension::Everywhere, unit "-", Range::Any, Model;
         /// Density reinitialisation: every this many steps each fluid particle's density becomes the interpolation of the fluid densities around it (first-order corrected interpolation; Colagrossi & Landrini 2003), a filter of the acoustic noise of the continuity equation (unset: off; 20-40 is usual).
         density_reinit: Option<usize> = None, unit "-", Range::AtLeast(1.0), Model;
         /// Laminar kinematic viscosity nu (Morris, Fox & Zhu 1997); 0 switches it off.

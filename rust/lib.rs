@@ -9,6 +9,7 @@ pub mod divergence;
 pub mod eos;
 pub mod error;
 pub mod forces;
+pub mod free_surface;
 pub mod integrate;
 pub mod kernel;
 pub mod mdbc;

@@ -5,10 +5,11 @@ use std::time::Instant;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
-use crate::config::{Config, DensityMethod, WallModel};
+use crate::config::{Config, DensityMethod, Tension, WallModel};
 use crate::divergence::{self, Bounds, Limits, StepStats};
 use crate::error::{DivergenceReason, SimError};
 use crate::forces::{ForceModel, Isa, Neighbor};
+use crate::free_surface;
 use crate::integrate;
 use crate::mdbc;
 use crate::memory;
@@ -109,6 +110,9 @@ pub struct Simulation<const D: usize> {
     viscous_velocities: Vec<SVector<f64, D>>,
     /// Under mDBC: the wall particles above the water (see `mdbc::wall_states`), switched off in the pair loop.
     dry_walls: Vec<bool>,
+    /// Under tension = bulk: the density of zero pressure, the least of a
+    /// fluid particle at a free surface (`free_surface`).
+    surface_floor: Option<f64>,
     shift: Vec<SVector<f64, D>>,
     /// Fluid particles before each row of the sorted order (mDBC's dry-range skip).
     fluid_before: Vec<u32>,
@@ -295,6 +299,11 @@ impl<const D: usize> Simulation<D> {
             .num_threads(config.threads.unwrap_or(0))
             .build()
             .map_err(|e| SimError::invalid("threads", &format!("cannot start the thread pool: {e}")))?;
+        let surface_floor = match config.tension {
+            Tension::Everywhere => None,
+            // Where the background pressure is above the stiffness no density gives p = 0: nothing to floor.
+            Tension::Bulk => Some(model.eos.density(0.0)).filter(|rho| rho.is_finite()),
+        };
         let Checkpoint { particles, sorted_pos, acc, drho, vel_pred, rho_pred, moved, wall_speed, last, stats, bodies: _, exits } = state;
         Ok(Simulation {
             config,
@@ -316,6 +325,7 @@ impl<const D: usize> Simulation<D> {
             records: vec![Neighbor::default(); n],
             viscous_velocities: Vec::new(),
             dry_walls: Vec::new(),
+            surface_floor,
             shift: Vec::new(),
             fluid_before: Vec::new(),
             order: Vec::with_capacity(n),
@@ -556,6 +566,9 @@ impl<const D: usize> Simulation<D> {
                 dry,
             );
         }
+        if let Some(floor) = self.surface_floor {
+            free_surface::raise_surface_densities(&self.model.kernel, &self.grid, &p.pos, &p.mass, &p.kind, &mut self.rho_pred, floor);
+        }
         let dry = if self.model.mdbc { &self.dry_walls[..] } else { &[] };
         self.model.prepare(&p.pos, &self.vel_pred, &self.rho_pred, &p.mass, &p.kind, dry, &mut self.records, &mut self.acc, &mut self.drho);
         // Free slip under mDBC: the laminar term sees the mirrored velocities `wall_states` left.
@@ -688,6 +701,10 @@ impl<const D: usize> Simulation<D> {
             rho_pred: &self.rho_pred,
         };
         let ended = integrate::end_step(state, dt, rho0, summation, self.model.mdbc, &limits);
+        if let Some(floor) = self.surface_floor {
+            let p = &mut self.particles;
+            free_surface::raise_surface_densities(&self.model.kernel, &self.grid, &p.pos, &p.mass, &p.kind, &mut p.rho, floor);
+        }
         self.last = divergence::verdict(&self.particles, &bounds, ended, step, time)?;
         clock.charge(&mut self.stats.phases.end);
         if self.config.shifting > 0.0 {

@@ -92,3 +92,42 @@ def test_a_diverging_variant_gives_its_record_so_far_and_a_failing_row():
     rows = _rows("narrow window", r, "H/dx = 30", {"run"}, 0.05, T_END)
     reached, = [row for row in rows if row.metric.startswith("time reached")]
     assert reached.value < T_END and not reached.passed and "diverged" in reached.details["note"]
+
+
+
+#: The impact scheme of Zhang, Hu & Adams (2017): the Riemann pressure and
+#: density dissipation, no artificial viscosity.
+IMPACT_SCHEME = {"pressure_scheme": "riemann", "diffusion": "riemann", "alpha": 0.0}
+
+
+def _first_impact(**settings):
+    scene = lobovsky(dx=DX, **settings)
+    sim = scene.simulation()
+    return compare(record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT)))
+
+
+@pytest.mark.slow
+def test_without_tension_at_the_free_surface_the_first_impact_peaks_are_the_experiment_s():
+    """The thin sheet that the surge throws up the wall goes into tension
+    under the continuity equation and drags itself back, ringing; with
+    `tension="bulk"` its particles (support cut by the surface) hold none.
+    At CI size (H/dx = 30) the impact scheme's peaks at sensors 1-3 are then
+    inside Lobovsky's 95% band of 100 runs (refdata peak table), the impact
+    arrives in time and the gauges follow. (At H/dx = 60 sensors 1 and 2
+    are still above the band: docs/validation/walls.md.)"""
+    c = _first_impact(tension="bulk", **IMPACT_SCHEME)
+    for sensor in (1, 2, 3):
+        peak = c["peaks"][sensor]
+        assert peak["p2.5"] <= peak["value"] <= peak["p97.5"], (sensor, peak)
+    for gauge, rms in c["level_rms"].items():
+        assert rms <= 0.05, (gauge, rms)
+    assert abs(c["arrival"]["error"]) <= 0.03, c["arrival"]
+
+
+@pytest.mark.slow
+def test_with_tension_everywhere_the_same_scheme_overshoots_the_band():
+    """The counterpart of the test above: the same run with tension wherever
+    the equation of state gives it reads sensors 2 and 3 above the band's top."""
+    c = _first_impact(tension="everywhere", **IMPACT_SCHEME)
+    for sensor in (2, 3):
+        assert c["peaks"][sensor]["value"] > c["peaks"][sensor]["p97.5"], (sensor, c["peaks"][sensor])

@@ -63,6 +63,7 @@ class Simulation:
         wall_alpha: Optional[float] = ...,
         wall_model: Optional[Literal['dbc', 'mdbc']] = ...,
         pressure_scheme: Optional[Literal['symmetric', 'riemann']] = ...,
+        tension: Optional[Literal['everywhere', 'bulk']] = ...,
         density_reinit: Optional[int] = ...,
         viscosity: Optional[float] = ...,
         no_slip: Optional[bool] = ...,

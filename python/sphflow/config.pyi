@@ -71,6 +71,8 @@ class SolverConfig:
     wall_model: Literal['dbc', 'mdbc'] = 'dbc'
     #: Pressure term: symmetric (Monaghan 1992), or with the low-dissipation Riemann pressure of Zhang, Hu & Adams (2017), which damps the acoustic spike of impacts; default 'symmetric'; one of symmetric, riemann.
     pressure_scheme: Literal['symmetric', 'riemann'] = 'symmetric'
+    #: Where the fluid may pull (p < 0): everywhere, or in the bulk only (bulk: a particle whose kernel sum sum_b V_b W_ab is below 0.97, at a free surface or in a splash, has p >= 0, as water cannot pull on the air); default 'everywhere'; one of everywhere, bulk.
+    tension: Literal['everywhere', 'bulk'] = 'everywhere'
     #: Density reinitialisation: every this many steps each fluid particle's density becomes the interpolation of the fluid densities around it (first-order corrected interpolation; Colagrossi & Landrini 2003), a filter of the acoustic noise of the continuity equation (unset: off; 20-40 is usual) [-]; default unset; >= 1.
     density_reinit: Optional[int] = None
     #: Laminar kinematic viscosity nu (Morris, Fox & Zhu 1997); 0 switches it off [m^2/s]; default 0.0; >= 0.
