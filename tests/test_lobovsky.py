@@ -1,9 +1,9 @@
 """The Lobovský et al. (2014) dam break at CI size (H/dx = 30, up to the
 first impact, T = 3.2): what fits there against the experiment: the
-impact's arrival at sensor 1 and the water levels at the four gauges, for
-the case's default and with the Riemann pressure term. The
-peaks, the ringing and sensor 2's band are bounds of the full report (H/dx
->= 60, `sphflow validate`; docs/validation/walls.md)."""
+impact's arrival at sensor 1, the water levels at the four gauges and the
+first-impact peaks, for the case's default (its impact scheme) and the
+core's symmetric scheme. The ringing and sensor 2's band are bounds of the
+full report (H/dx >= 60, `sphflow validate`; docs/validation/walls.md)."""
 
 import math
 
@@ -15,6 +15,7 @@ from sphflow.scenarios import REGISTRY, lobovsky
 from sphflow.scenarios.lobovsky.observables import compare
 from sphflow.scenarios.lobovsky.reference import HEIGHT, SENSOR_HEIGHTS, peak_pressures
 from sphflow.scenarios.lobovsky.sensors import record
+from sphflow.scenarios.lobovsky.validation import SYMMETRIC
 
 DX = 0.01
 T_END = 3.2
@@ -33,6 +34,7 @@ def test_the_scene_is_the_experiment():
     assert scene.params["width"] == pytest.approx(0.6) and scene.params["height"] == pytest.approx(0.3)
     assert scene.params["tank_length"] == pytest.approx(1.61)
     assert scene.config.wall_model == "mdbc" and scene.wall_normals is not None
+    assert (scene.config.pressure_scheme, scene.config.diffusion, scene.config.alpha, scene.config.tension) == ("riemann", "riemann", 0.0, "bulk")
     assert "lobovsky" in REGISTRY
     assert sorted(peak_pressures()) == [1, 2, 3, 4] and len(SENSOR_HEIGHTS) == 4
 
@@ -61,20 +63,19 @@ def test_the_water_levels_follow_the_gauges(impact):
 
 
 @pytest.fixture(scope="module")
-def riemann_impact():
-    scene = lobovsky(dx=DX, pressure_scheme="riemann", alpha=0.0)
+def symmetric_impact():
+    scene = lobovsky(dx=DX, **SYMMETRIC, tension="everywhere")
     sim = scene.simulation()
     rec = record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT))
     return scene, rec, compare(rec)
 
 
 @pytest.mark.slow
-def test_the_riemann_walls_do_not_delay_the_impact(riemann_impact):
-    # The Riemann term's wall pairs damp the wall-normal approach only
-    # (Zhang, Hu & Adams 2017, Sec. 3.3): the surge runs along the floor
-    # unbraked and reaches sensor 1 when it did in the experiment, within
-    # h / H as for the default above; the gauges within 5% of H up to the impact.
-    scene, _, c = riemann_impact
+def test_the_core_s_symmetric_scheme_on_mdbc_walls_brings_the_impact_in_time(symmetric_impact):
+    # The core's pressure term, delta-SPH and alpha = 0.1 on mDBC walls: the
+    # surge reaches sensor 1 when it did in the experiment, within h / H as
+    # for the default above, and the gauges are within 5% of H up to the impact.
+    scene, _, c = symmetric_impact
     assert abs(c["arrival"]["error"]) <= scene.params["h"] / HEIGHT, c["arrival"]
     for gauge, rms in c["level_rms"].items():
         assert rms <= 0.05, (gauge, rms)
@@ -95,39 +96,26 @@ def test_a_diverging_variant_gives_its_record_so_far_and_a_failing_row():
 
 
 
-#: The impact scheme of Zhang, Hu & Adams (2017): the Riemann pressure and
-#: density dissipation, no artificial viscosity.
-IMPACT_SCHEME = {"pressure_scheme": "riemann", "diffusion": "riemann", "alpha": 0.0}
-
-
-def _first_impact(**settings):
-    scene = lobovsky(dx=DX, **settings)
-    sim = scene.simulation()
-    return compare(record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT)))
-
 
 @pytest.mark.slow
-def test_without_tension_at_the_free_surface_the_first_impact_peaks_are_the_experiment_s():
+def test_without_tension_at_the_free_surface_the_first_impact_peaks_are_the_experiment_s(impact):
     """The thin sheet that the surge throws up the wall goes into tension
-    under the continuity equation and drags itself back, ringing; with
-    `tension="bulk"` its particles (support cut by the surface) hold none.
-    At CI size (H/dx = 30) the impact scheme's peaks at sensors 1-3 are then
-    inside Lobovsky's 95% band of 100 runs (refdata peak table), the impact
-    arrives in time and the gauges follow. (At H/dx = 60 sensors 1 and 2
-    are still above the band: docs/validation/walls.md.)"""
-    c = _first_impact(tension="bulk", **IMPACT_SCHEME)
+    under the continuity equation and drags itself back, ringing; under the
+    default's `tension="bulk"` its particles (support cut by the surface)
+    hold none. At CI size (H/dx = 30) the default's peaks at sensors 1-3 are
+    then inside Lobovsky's 95% band of 100 runs (refdata peak table). (At
+    H/dx = 60 sensors 1 and 2 are still above it: docs/validation/walls.md.)"""
+    _, _, c = impact
     for sensor in (1, 2, 3):
         peak = c["peaks"][sensor]
         assert peak["p2.5"] <= peak["value"] <= peak["p97.5"], (sensor, peak)
-    for gauge, rms in c["level_rms"].items():
-        assert rms <= 0.05, (gauge, rms)
-    assert abs(c["arrival"]["error"]) <= 0.03, c["arrival"]
 
 
 @pytest.mark.slow
 def test_with_tension_everywhere_the_same_scheme_overshoots_the_band():
-    """The counterpart of the test above: the same run with tension wherever
+    """The counterpart of the test above: the default with tension wherever
     the equation of state gives it reads sensors 2 and 3 above the band's top."""
-    c = _first_impact(tension="everywhere", **IMPACT_SCHEME)
+    scene = lobovsky(dx=DX, tension="everywhere")
+    c = compare(record(scene, scene.simulation(), T_END / math.sqrt(scene.params["g"] / HEIGHT)))
     for sensor in (2, 3):
         assert c["peaks"][sensor]["value"] > c["peaks"][sensor]["p97.5"], (sensor, c["peaks"][sensor])

@@ -17,6 +17,16 @@ from ..scene import Scene
 from .reference import HEIGHT, TANK_LENGTH, WIDTH
 
 
+#: The case's model, chosen by the full report's variants
+#: (docs/validation/walls.md, "Defaults chosen, and why"): mDBC walls (with
+#: DBC's gap the fluid never reaches the sensors' face); the Riemann pressure
+#: and density dissipation of Zhang, Hu & Adams (2017) with no artificial
+#: viscosity, which damp the acoustic spike of the impact; and no tension at
+#: the free surface, so that the sheet thrown up the wall does not ring.
+IMPACT_SCHEME: dict[str, Any] = {"wall_model": "mdbc", "pressure_scheme": "riemann", "diffusion": "riemann", "alpha": 0.0,
+                                 "tension": "bulk"}
+
+
 def lobovsky(
     *,
     dx: float = 0.005,
@@ -38,13 +48,12 @@ def lobovsky(
         rho0: rest density [kg/m^3] (the paper's water, 997).
         gamma: exponent of the Tait equation of state [-].
         g: gravity [m/s^2].
-        **solver_options: any other SolverConfig field (alpha, ...); wall_model defaults to mdbc here.
+        **solver_options: any other SolverConfig field (alpha, ...); here they default to
+            IMPACT_SCHEME, not to the core's defaults.
 
     Returns a Scene with params height, width, tank_length and the derived settings.
     """
-    # mDBC walls: with DBC's gap the fluid never reaches the sensors' face
-    # (docs/validation/walls.md).
-    solver_options = {"wall_model": "mdbc", **solver_options}
+    solver_options = {**IMPACT_SCHEME, **solver_options}
     scene = tank_scene("lobovsky", dx=dx, column=[WIDTH, HEIGHT], tank=[TANK_LENGTH, tank_height], h_over_dx=h_over_dx, c0=c0,
                        rho0=rho0, gamma=gamma, g=g, solver_options=solver_options)
     built = scene.params["column"]

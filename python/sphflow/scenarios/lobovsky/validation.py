@@ -28,16 +28,18 @@ REFERENCE = "Lobovsky et al. (2014), H = 300 mm"
 #: The bounds of issue #13 (the arrival's at H/dx >= 60; see `run`).
 ARRIVAL_TOL, RINGING_MIN, BAND_MIN, LEVEL_RMS_MAX = 0.03, -0.5, 0.8, 0.05
 
-#: The full report's variants: the default, then the wall models and impact
-#: treatments it was chosen against (name, settings).
+#: The core's pressure term, density diffusion and artificial viscosity.
+SYMMETRIC: dict[str, Any] = {"pressure_scheme": "symmetric", "diffusion": "fourtakas", "alpha": 0.1}
+
+#: The full report's variants: the default (the case's IMPACT_SCHEME), then
+#: the wall models and impact treatments it was chosen against (name, the
+#: settings that differ from it); the last is the core's defaults.
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("default", {}),
-    ("dbc", {"wall_model": "dbc"}),
-    ("mdbc, riemann, alpha 0", {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0}),
-    ("mdbc, alpha 0.02", {"wall_model": "mdbc", "alpha": 0.02}),
-    ("mdbc, riemann, alpha 0, density_reinit 30", {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0, "density_reinit": 30}),
-    ("mdbc, riemann, alpha 0, riemann dissipation",
-     {"wall_model": "mdbc", "pressure_scheme": "riemann", "alpha": 0.0, "diffusion": "riemann"}),
+    ("tension everywhere", {"tension": "everywhere"}),
+    ("symmetric, alpha 0.1", SYMMETRIC),
+    ("symmetric, alpha 0.1, tension everywhere", {**SYMMETRIC, "tension": "everywhere"}),
+    ("dbc, symmetric, alpha 0.1, tension everywhere", {**SYMMETRIC, "wall_model": "dbc", "tension": "everywhere"}),
 ]
 
 
