@@ -129,7 +129,8 @@ def _chart(path: Path, runs: dict[str, dict[str, Any]]) -> None:
         if s == 2:
             ax.fill_between(Tb, lo, hi, color="0.85", label="experiment 2.5-97.5%")
         ax.plot(T_exp, p_exp[s], "k-", lw=0.8, label="experiment, one event")
-        for i, (name, r) in enumerate(runs.items()):
+        # The default last, on top of the variants.
+        for i, (name, r) in reversed(list(enumerate(runs.items()))):
             ax.plot(r["rec"]["T"], r["rec"]["p"][:, s - 1], color=f"C{i}", lw=0.7, label=name)
         ax.set_xlim(2.0, 7.0)
         ax.set_ylim(-2.0, 8.0)
@@ -138,8 +139,8 @@ def _chart(path: Path, runs: dict[str, dict[str, Any]]) -> None:
         ax.set_title(f"sensor {s} (z = {[3, 15][s - 1]} mm)")
         ax.legend(fontsize=7)
     ax = axes[1, 0]
-    for name, r in runs.items():
-        ax.plot(r["rec"]["T"], r["rec"]["p"][:, 0], lw=0.7, label=name)
+    for i, (name, r) in reversed(list(enumerate(runs.items()))):
+        ax.plot(r["rec"]["T"], r["rec"]["p"][:, 0], color=f"C{i}", lw=0.7, label=name)
     ax.plot(T_exp, p_exp[1], "k-", lw=0.8, label="experiment, one event")
     ax.set_xlim(2.2, 3.0)
     ax.set_xlabel("T")
