@@ -145,8 +145,12 @@ def record(dx: float, t_end: float, checkpoint: Optional[Path] = None, *, thread
     from ..simulation import DivergenceError
 
     # mDBC unless asked otherwise: under DBC the fluid keeps about 1.3 dx off
-    # the box and P1, P3 and P4 read dry (the full report runs both).
+    # the box and P1, P3 and P4 read dry (the full report runs both). No
+    # tension at the free surface: with it, the mDBC run's sheets and
+    # splashes ring on the box and the run diverges at t = 0.47 s
+    # (docs/validation/spheric_test2.md).
     settings.setdefault("wall_model", "mdbc")
+    settings.setdefault("tension", "bulk")
     scene = spheric_test2(dx=dx, **settings)
     sim = scene.simulation(threads=threads)
     pressures, levels = pressure_probe(scene, rate=math.inf), level_probe(scene, rate=LEVEL_HZ)
