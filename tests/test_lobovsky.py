@@ -21,12 +21,16 @@ DX = 0.01
 T_END = 3.2
 
 
+def _first_impact(**settings):
+    """The case at DX up to T_END with ``settings``: scene, record, comparison."""
+    scene = lobovsky(dx=DX, **settings)
+    rec = record(scene, scene.simulation(), T_END / math.sqrt(scene.params["g"] / HEIGHT))
+    return scene, rec, compare(rec)
+
+
 @pytest.fixture(scope="module")
 def impact():
-    scene = lobovsky(dx=DX)
-    sim = scene.simulation()
-    rec = record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT))
-    return scene, rec, compare(rec)
+    return _first_impact()
 
 
 def test_the_scene_is_the_experiment():
@@ -64,10 +68,7 @@ def test_the_water_levels_follow_the_gauges(impact):
 
 @pytest.fixture(scope="module")
 def symmetric_impact():
-    scene = lobovsky(dx=DX, **SYMMETRIC, tension="everywhere")
-    sim = scene.simulation()
-    rec = record(scene, sim, T_END / math.sqrt(scene.params["g"] / HEIGHT))
-    return scene, rec, compare(rec)
+    return _first_impact(**SYMMETRIC, tension="everywhere")
 
 
 @pytest.mark.slow
@@ -115,7 +116,6 @@ def test_without_tension_at_the_free_surface_the_first_impact_peaks_are_the_expe
 def test_with_tension_everywhere_the_same_scheme_overshoots_the_band():
     """The counterpart of the test above: the default with tension wherever
     the equation of state gives it reads sensors 2 and 3 above the band's top."""
-    scene = lobovsky(dx=DX, tension="everywhere")
-    c = compare(record(scene, scene.simulation(), T_END / math.sqrt(scene.params["g"] / HEIGHT)))
+    _, _, c = _first_impact(tension="everywhere")
     for sensor in (2, 3):
         assert c["peaks"][sensor]["value"] > c["peaks"][sensor]["p97.5"], (sensor, c["peaks"][sensor])
