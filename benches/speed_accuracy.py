@@ -8,10 +8,15 @@ Cases:
   resolutions; error: the largest relative deviation of the surge front from
   Martin & Moyce's Table 2 at T <= 2.5 with the gate shift T + 0.175;
 - the Taylor-Green vortex at Re = 100 on 25^2, 50^2, 100^2; error: the relative
-  error of the kinetic-energy decay rate over 0 <= t <= 2 s.
+  error of the kinetic-energy decay rate over 0 <= t <= 2 s;
+- Lobovsky et al.'s (2014) dam break, H = 300 mm, to the first impact
+  (T = 3.2) at H/dx = 20, 30, 45; error: the largest relative deviation of
+  the first-impact peak at sensors 1-3 from the experiment's median peak.
 Variants: the default (Wendland C2, continuity + delta-SPH, CFL 0.3), the
 cubic spline, density summation (dam break), CFL 0.15 and 0.35; PySPH's
-dam_break_2d (WCSPH) at the same spacings. Wall time is the step loop's.
+dam_break_2d (WCSPH) at the same spacings; for Lobovsky, the wall models and
+impact treatments of its validation (the case's impact scheme against the
+core's symmetric scheme, tension everywhere, DBC). Wall time is the step loop's.
 The sphflow runs are two studies on the sweep engine (sphflow.sweep, a
 LocalCluster running one run at a time on 2 threads); --sweeps DIR keeps
 their run directories.
@@ -64,6 +69,11 @@ DAM_BREAK = {"width": 1.0, "height": 2.0, "tank_length": 4.0, "tank_height": 4.0
 #: Simulated time of each dam break and its frames: 31 frames of 4 samples
 #: each put the front's samples every 0.005 s, as the study always had them.
 DAM_BREAK_T_END, DAM_BREAK_FRAMES = 0.62, 31
+#: Lobovsky's first impact: the spacings as H / dx, and the end in T = t sqrt(g/H).
+LOBOVSKY_H_OVER_DX, LOBOVSKY_T_END = (20, 30, 45), 3.2
+#: The chart's panels: each case and its title.
+CASES = {"dam_break": "Dam break: surge front vs Martin & Moyce (T + 0.175)", "taylor_green": "Taylor-Green Re = 100: decay rate",
+         "lobovsky": "Lobovsky H = 300 mm: first-impact peaks, sensors 1-3, vs median"}
 #: Ten frames of 4 samples to T_END: the kinetic energy at the 41 times the
 #: validation's decay() fits (taylor_green.DECAY_SAMPLES).
 TGV_FRAMES = 10
@@ -105,6 +115,30 @@ def tgv_points(n_values, variants: dict, where: Path) -> dict:
     return {name: [point_of(next(rows), "decay_rate", n=n) for n in n_values] for name in variants}
 
 
+def lobovsky_points(h_over_dx_values) -> dict:
+    """The Lobovsky variants (its validation's VARIANTS) at each H / dx, one
+    run at a time on 2 threads; the sensors sample every step in Python, so
+    the wall time is the step loop's alone. A run that diverges before the
+    first impact is a point without an error."""
+    from sphflow.scenarios.lobovsky.reference import HEIGHT
+    from sphflow.scenarios.lobovsky.validation import VARIANTS, run_one
+    from sphflow.studies.engine import available_cores
+
+    threads = min(2, available_cores())
+    points: dict = {}
+    for name, settings in VARIANTS:
+        points[f"sphflow {name}"] = []
+        for ratio in h_over_dx_values:
+            r = run_one(HEIGHT / ratio, LOBOVSKY_T_END, settings, threads=threads)
+            diverged = r["rec"]["diverged"]
+            peaks = r["cmp"]["peaks"].values()
+            error = None if diverged else max(abs(p["value"] - p["median"]) / p["median"] for p in peaks)
+            points[f"sphflow {name}"].append({"h_over_dx": ratio, "n_particles": r["n"], "n_steps": r["steps"], "error": error,
+                                              "wall_s": r["loop_s"], "status": f"diverged: {diverged}" if diverged else "completed",
+                                              "peaks": [p["value"] for p in peaks]})
+    return points
+
+
 def pareto(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """Points not beaten in both wall time and error, sorted by wall time."""
     front, best = [], float("inf")
@@ -129,22 +163,28 @@ def main() -> int:
         return 0
     dam_dx = (0.05, 0.04, 0.025) if args.quick else (0.05, 0.04, 0.03, 0.02, 0.0125)
     tgv_n = (25, 50) if args.quick else (25, 50, 100)
+    lobovsky_ratios = LOBOVSKY_H_OVER_DX[:2] if args.quick else LOBOVSKY_H_OVER_DX
     out, where = RESULTS, None
     if args.smoke:
         where = out = smoke.directory("speed_accuracy")
-        dam_dx, tgv_n = (0.1, 0.0625), (10, 12)
+        dam_dx, tgv_n, lobovsky_ratios = (0.1, 0.0625), (10, 12), (8, 10)
     # The runs go through the sweep engine (sphflow.sweep): the bench's own
     # study is a user's study. Its run directories are temporary unless --sweeps.
     with tempfile.TemporaryDirectory(prefix="speed_accuracy-") as tmp:
         sweeps = args.sweeps or (where or Path(tmp))
         results: dict = {"dam_break": dam_break_points(dam_dx, DAM_BREAK_VARIANTS, sweeps / "dam_break"),
-                         "taylor_green": tgv_points(tgv_n, TGV_VARIANTS, sweeps / "taylor_green")}
+                         "taylor_green": tgv_points(tgv_n, TGV_VARIANTS, sweeps / "taylor_green"),
+                         "lobovsky": lobovsky_points(lobovsky_ratios)}
     for name, points in results["dam_break"].items():
         for r in points:
             print(f"speed_accuracy: dam break {name}, dx = {r['dx']}: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})", flush=True)
     for name, points in results["taylor_green"].items():
         for r in points:
             print(f"speed_accuracy: Taylor-Green {name}, {r['n']}^2: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})", flush=True)
+    for name, points in results["lobovsky"].items():
+        for r in points:
+            print(f"speed_accuracy: Lobovsky {name}, H/dx = {r['h_over_dx']}: error {r['error']}, {r['wall_s']:.1f} s ({r['status']})",
+                  flush=True)
     python = None
     if not args.no_pysph:
         import peers
@@ -172,19 +212,23 @@ def main() -> int:
     (out / "speed_accuracy.json").write_text(json.dumps(results, indent=2) + "\n")
     chart(results, out / "speed_accuracy.png")
     if where is not None:
-        check_smoke(where, len(dam_dx), len(tgv_n), pysph=python is not None)
+        check_smoke(where, {"dam_break": len(dam_dx), "taylor_green": len(tgv_n), "lobovsky": len(lobovsky_ratios)},
+                    pysph=python is not None)
     return 0
 
 
-def check_smoke(where: Path, n_dam: int, n_tgv: int, pysph: bool) -> None:
+def check_smoke(where: Path, n_points: dict[str, int], pysph: bool) -> None:
+    from sphflow.scenarios.lobovsky.validation import VARIANTS
+
     name = "speed_accuracy"
-    data = smoke.load_json(where / "speed_accuracy.json", ["machine.cpu", "date", "threads", "dam_break", "taylor_green"], name, where)
-    expected = {"dam_break": [*DAM_BREAK_VARIANTS, *(["PySPH WCSPH"] if pysph else [])], "taylor_green": list(TGV_VARIANTS)}
+    data = smoke.load_json(where / "speed_accuracy.json", ["machine.cpu", "date", "threads", *CASES], name, where)
+    expected = {"dam_break": [*DAM_BREAK_VARIANTS, *(["PySPH WCSPH"] if pysph else [])], "taylor_green": list(TGV_VARIANTS),
+                "lobovsky": [f"sphflow {variant}" for variant, _ in VARIANTS]}
     for case, names in expected.items():
         if sorted(data[case]) != sorted(names):
             smoke.fail(name, f"{case} variants {sorted(data[case])}, expected {sorted(names)}", where)
         for variant, points in data[case].items():
-            if len(points) != (n_dam if case == "dam_break" else n_tgv):
+            if len(points) != n_points[case]:
                 smoke.fail(name, f"{case}, {variant}: {len(points)} points", where)
             for point in points:
                 smoke.field(point, "status", name, where)
@@ -203,23 +247,24 @@ def chart(results: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=110)
-    titles = {"dam_break": "Dam break: surge front vs Martin & Moyce (T + 0.175)", "taylor_green": "Taylor-Green Re = 100: decay rate"}
-    for ax, (case, variants) in zip(axes, ((k, results[k]) for k in ("dam_break", "taylor_green"))):
+    cases = [case for case in CASES if case in results]
+    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4.8), dpi=110)
+    for ax, case in zip(axes, cases):
         all_points = []
-        for name, runs in variants.items():
+        palette = COLOURS if case != "lobovsky" else {name: f"C{k}" for k, name in enumerate(results[case])}
+        for name, runs in results[case].items():
             pts = [(r["wall_s"], r["error"]) for r in runs if r["error"] is not None and r["wall_s"]]
             if not pts:
                 continue
             style = "s--" if name.startswith("PySPH") else "o-"
-            color = "C7" if name.startswith("PySPH") else COLOURS.get(name, "C8")
+            color = "C7" if name.startswith("PySPH") else palette.get(name, "C8")
             ax.loglog(*zip(*pts), style, color=color, ms=5, label=name)
             all_points += pts
         front = pareto(all_points)
         ax.loglog(*zip(*front), "-", color="k", lw=2.5, alpha=0.25, label="Pareto front")
         ax.set_xlabel("wall time of the step loop [s] (2 threads)")
         ax.set_ylabel("relative error")
-        ax.set_title(titles[case], fontsize=10)
+        ax.set_title(CASES[case], fontsize=10)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.tight_layout()

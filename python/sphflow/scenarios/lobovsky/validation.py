@@ -48,14 +48,16 @@ def run_one(dx: float, T_end: float, settings: dict[str, Any], *, threads: Optio
     """One variant at spacing ``dx`` [m] to ``T_end`` (in T = t sqrt(g/H)),
     the sensors every step (:func:`.sensors.record`): one task on the sweep
     engine (run_dir unused). rec, cmp (:func:`.observables.compare`), wall
-    [s], n particles, h [m], steps, rate [particle-steps/s]."""
+    [s] (with the sensors' sampling), loop_s [s] (the step loop alone), n
+    particles, h [m], steps, rate [particle-steps/s, the step loop's]."""
     scene = lobovsky(dx=dx, **settings)
     sim = scene.simulation(threads=threads)
     with stopwatch() as elapsed:
         rec = record(scene, sim, T_end / math.sqrt(scene.params["g"] / HEIGHT))
         wall = elapsed()
-    n = len(scene.positions)
-    return dict(rec=rec, cmp=compare(rec), wall=wall, n=n, h=scene.params["h"], steps=sim.n_steps, rate=n * sim.n_steps / sim.stats()["wall_s"])
+    n, loop_s = len(scene.positions), sim.stats()["wall_s"]
+    return dict(rec=rec, cmp=compare(rec), wall=wall, loop_s=loop_s, n=n, h=scene.params["h"], steps=sim.n_steps,
+                rate=n * sim.n_steps / loop_s)
 
 
 def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol: float, T_end: float) -> list[CaseResult]:
