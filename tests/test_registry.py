@@ -6,6 +6,7 @@ import inspect
 import json
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -205,3 +206,48 @@ def test_the_default_column_compares_its_front(tmp_path):
     assert "surge front vs Martin & Moyce (n^2 = 2" in done.stderr
     front = json.loads((out / "summary.json").read_text())["front"]
     assert front["n2"] == pytest.approx(2.0) and "shifted" in front
+
+
+#: Model settings a builder derives from its own parameters (a channel's and
+#: the vortex's viscosity from nu and the Reynolds number), not defaults.
+DERIVED = {"poiseuille": {"viscosity"}, "couette": {"viscosity"}, "taylor-green": {"viscosity"}}
+
+
+def tiny_keywords(name):
+    flags = TINY[name]
+    return {flag[2:].replace("-", "_"): float(value) if "." in value or "e" in value else int(value)
+            for flag, value in zip(flags[::2], flags[1::2])}
+
+
+@pytest.mark.parametrize("name", list(REGISTRY))
+def test_a_case_runs_the_core_s_model_settings_but_for_the_defaults_it_declares(name):
+    from sphflow.config import SETTINGS
+    from sphflow.scenes.builder import SceneWarning
+
+    case = REGISTRY[name]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SceneWarning)  # the tiny sizes are coarse on purpose
+        config = case.builder(**tiny_keywords(name)).config
+    for s in SETTINGS:
+        if s.group != "model" or s.name in DERIVED.get(name, ()):
+            continue
+        expected = case.solver_defaults.get(s.name, s.default)
+        if expected is not None:
+            assert getattr(config, s.name) == pytest.approx(expected) if isinstance(expected, float) else getattr(config, s.name) == expected, \
+                f"{name}: {s.name} is {getattr(config, s.name)!r}; declare it in the case's solver_defaults"
+
+
+def test_the_help_shows_a_case_s_own_solver_defaults_and_the_core_s():
+    done = sphflow("run", "lobovsky", "--help")
+    text = " ".join(done.stdout.split())
+    assert "default 'mdbc' (this case's; the core's is 'dbc')" in text
+    assert "default 0.0 (this case's; the core's is 0.1)" in text
+    plain = " ".join(sphflow("run", "dam-break", "--help").stdout.split())
+    assert "this case's" not in plain and "default 'dbc'" in plain
+
+
+def test_a_channel_refuses_a_viscosity_naming_its_nu():
+    from sphflow.scenarios import poiseuille
+
+    with pytest.raises(ValueError, match="viscosity.*nu"):
+        poiseuille(dx=1e-4, viscosity=1e-5)

@@ -26,7 +26,7 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 
 from ._version import __version__
 from .config import SETTINGS, Setting
@@ -49,14 +49,17 @@ def _boolean(text: str) -> bool:
     return value
 
 
-def solver_flags(settings: Sequence[Setting] = SETTINGS) -> list[tuple[str, Setting, dict[str, Any]]]:
+def solver_flags(settings: Sequence[Setting] = SETTINGS, case_defaults: Optional[Mapping[str, Any]] = None
+                 ) -> list[tuple[str, Setting, dict[str, Any]]]:
     """(flag, setting, argparse keywords) for every model setting: the scene
-    builders choose the scene settings, and --threads is a run option."""
+    builders choose the scene settings, and --threads is a run option. A
+    setting in ``case_defaults`` (a case's own choices) shows that default."""
+    case_defaults = case_defaults or {}
     out = []
     for s in settings:
         if s.group != "model":
             continue
-        kwargs: dict[str, Any] = {"dest": f"setting.{s.name}", "help": s.describe()}
+        kwargs: dict[str, Any] = {"dest": f"setting.{s.name}", "help": s.describe(case_defaults.get(s.name))}
         if s.kind in ("real", "optional_real"):
             kwargs.update(type=float, metavar=s.name.upper())
         elif s.kind == "optional_count":
@@ -73,11 +76,14 @@ def solver_flags(settings: Sequence[Setting] = SETTINGS) -> list[tuple[str, Sett
     return out
 
 
-def add_solver_options(parser: argparse.ArgumentParser, settings: Sequence[Setting] = SETTINGS) -> None:
-    """One option per model setting of the core's declaration (see :func:`solver_options`)."""
-    group = parser.add_argument_group("solver settings", "the core's defaults; a case may choose others (its summary.json lists "
-                                      "every setting it ran with)")
-    for flag, _, kwargs in solver_flags(settings):
+def add_solver_options(parser: argparse.ArgumentParser, settings: Sequence[Setting] = SETTINGS,
+                       case_defaults: Optional[Mapping[str, Any]] = None) -> None:
+    """One option per model setting of the core's declaration (see
+    :func:`solver_options`), with a case's own defaults where it has them."""
+    heading = ("the core's defaults, except where the case chooses its own (each such option says so)" if case_defaults
+               else "the core's defaults") + "; summary.json lists every setting a run used"
+    group = parser.add_argument_group("solver settings", heading)
+    for flag, _, kwargs in solver_flags(settings, case_defaults):
         group.add_argument(flag, **kwargs)
 
 
@@ -111,7 +117,7 @@ def _add_run_parser(scenes, case: Case) -> None:
     writes = ", ".join(["frames/*.vtp", "run.pvd", "summary.json", "final.png", *case.outputs])
     p = scenes.add_parser(case.name, help=case.summary, description=f"{case.name}: {case.summary}. Writes {writes}.")
     add_case_options(p, case)
-    add_solver_options(p)
+    add_solver_options(p, case_defaults=case.solver_defaults)
     run_group = p.add_argument_group("run")
     run_group.add_argument("--t-end", type=float, default=case.t_end, help=f"simulated time [s] (default {case.t_end:g})")
     frames = run_group.add_mutually_exclusive_group()

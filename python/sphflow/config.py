@@ -78,10 +78,13 @@ class Setting:
             return "unset"
         return f"{_literal(self.default_2d)} in 2D, {_literal(self.default_3d)} in 3D"
 
-    def describe(self) -> str:
-        """One line: the doc, unit, range, default and choices."""
+    def describe(self, case_default: Any = None) -> str:
+        """One line: the doc, unit, range, default and choices; with a
+        ``case_default``, that is the default, and the core's is named too."""
         unit = "" if self.kind in ("flag", "choice") else f" [{self.unit}]"
-        parts = [f"default {self.default_text()}"]
+        default = f"default {self.default_text()}" if case_default is None else \
+            f"default {_literal(case_default)} (this case's; the core's is {self.default_text()})"
+        parts = [default]
         if self.range:
             parts.append(self.range)
         if self.choices:

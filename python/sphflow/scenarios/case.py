@@ -16,8 +16,8 @@ import inspect
 import re
 import types
 import typing
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Optional, Union
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Optional, Union
 
 if TYPE_CHECKING:
     from ..runner import Probe
@@ -93,6 +93,8 @@ class Case:
     t_end_parameter: the builder parameter that sizes the scene for the
         run's end time [s] (free fall's fall_time: the room to fall), if any;
         see :meth:`options_for`.
+    solver_defaults: the solver settings the builder chooses other than the
+        core's defaults ({name: value}); the command line's help shows them.
     """
 
     name: str
@@ -104,6 +106,7 @@ class Case:
     validation: Optional[ValidationGroup] = None
     errors: Callable[[dict[str, Any]], dict[str, float]] = _no_errors
     t_end_parameter: Optional[str] = None
+    solver_defaults: Mapping[str, Any] = field(default_factory=dict)
 
     def options_for(self, t_end: float, options: dict[str, Any]) -> dict[str, Any]:
         """The builder's options for a run to ``t_end`` [s]: the

@@ -22,11 +22,18 @@ from .case import Case, ValidationGroup
 from .scene import Scene
 
 
+#: The solver settings the channels choose over the core's defaults (``sphflow
+#: run``'s help shows them); the viscosity is the parameter nu.
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.0, "diffusion": "molteni"}
+
+
 def _channel(name: str, *, dx: float, gap: float, length: float, nu: float, body_force: float, plate_speed: float,
              h_over_dx: float, c0: Optional[float], rho0: float, solver_options: dict[str, Any]) -> Scene:
     from ..motion import Translation
     from ..scenes import Box, SceneBuilder
 
+    if "viscosity" in solver_options:
+        raise ValueError("viscosity: a channel's viscosity is its parameter nu (--nu on the command line)")
     dx = check_positive("dx", dx)
     gap = check_positive("gap", gap)
     nu = check_positive("nu", nu)
@@ -50,7 +57,7 @@ def _channel(name: str, *, dx: float, gap: float, length: float, nu: float, body
     builder.wall(channel, solid="outside", open_faces=("bottom",), name="upper plate",
                  motion=Translation([plate_speed, 0.0]) if plate_speed else None)
     builder.fluid(channel, name="channel")
-    scene = build_case(builder, {"alpha": 0.0, "diffusion": "molteni", **solver_options, "viscosity": nu})
+    scene = build_case(builder, {**SOLVER_DEFAULTS, **solver_options, "viscosity": nu})
     scene.params.update(gap=gap, length=length, nu=nu, body_force=body_force, plate_speed=plate_speed, u_ref=u_max,
                         time_scale=gap**2 / nu)
     return scene
@@ -297,6 +304,7 @@ POISEUILLE = Case(
     probes=lambda scene: [ProfileProbe(scene, "poiseuille")],
     validation=CHANNEL_FLOWS,
     errors=_errors,
+    solver_defaults=SOLVER_DEFAULTS,
 )
 
 COUETTE = Case(
@@ -307,4 +315,5 @@ COUETTE = Case(
     probes=lambda scene: [ProfileProbe(scene, "couette")],
     validation=CHANNEL_FLOWS,
     errors=_errors,
+    solver_defaults=SOLVER_DEFAULTS,
 )

@@ -18,6 +18,11 @@ COLUMN = (0.6, 0.3)
 BLOCK = ((1.0, 0.0), (1.1, 0.1))
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them).
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.02}
+
+
 def dam_break_obstacle(*, dx: float = 0.01, h_over_dx: float = 1.5, c0: Optional[float] = None, **solver_options: Any) -> Scene:
     """A dam break onto a block on the tank floor.
 
@@ -27,7 +32,7 @@ def dam_break_obstacle(*, dx: float = 0.01, h_over_dx: float = 1.5, c0: Optional
         c0: speed of sound [m/s]; default 10 sqrt(2 g 0.3 m).
         **solver_options: any other SolverConfig field (artificial viscosity alpha default 0.02, ...).
     """
-    solver_options.setdefault("alpha", 0.02)
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     b = SceneBuilder(dim=2, dx=dx, h_over_dx=h_over_dx, c0=c0, name="dam_break_obstacle")
     b.tank([0.0, 0.0], list(TANK), name="tank")
     b.fluid(Box([0.0, 0.0], list(COLUMN)), name="column")
@@ -51,4 +56,5 @@ CASE = Case(
     summary="a 2D water column collapses onto a block on the tank floor (scene builder; examples/dam_break_obstacle.toml)",
     outputs=("block_pressure.csv", "block_pressure.png"),
     probes=block_probes,
+    solver_defaults=SOLVER_DEFAULTS,
 )

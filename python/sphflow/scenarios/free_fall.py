@@ -22,6 +22,11 @@ from .scene import Scene
 DEFAULT_FALL_TIME = 0.5
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them).
+SOLVER_DEFAULTS: dict[str, Any] = {"diffusion": "molteni"}
+
+
 def free_fall(
     *,
     dx: float = 0.05,
@@ -65,7 +70,7 @@ def free_fall(
     margin = 4.0 * dx
     lo = [-margin] * (dim - 1) + [-drop - margin - 0.1 * height]
     hi = [k * dx + margin for k in n]
-    solver_options.setdefault("diffusion", "molteni")
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     config = SolverConfig(h=h_over_dx * dx, spacing=dx, c0=c0, domain_lo=as_tuple(lo), domain_hi=as_tuple(hi), rho0=rho0,
                           gravity=as_tuple([0.0] * (dim - 1) + [-g]), **solver_options)
     count = len(positions)
@@ -80,4 +85,5 @@ CASE = Case(
     t_end=DEFAULT_FALL_TIME,
     summary="a block of water falls freely: every particle follows z0 - g t^2 / 2",
     t_end_parameter="fall_time",
+    solver_defaults=SOLVER_DEFAULTS,
 )

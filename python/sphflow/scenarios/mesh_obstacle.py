@@ -34,6 +34,11 @@ def pier_mesh(segments: int = 32):
     return trimesh.convex.convex_hull(points)
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them).
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.02}
+
+
 def mesh_obstacle(*, dx: float = 0.02, h_over_dx: float = 1.5, c0: Optional[float] = None, **solver_options: Any) -> Scene:
     """A 3D dam break onto a pier given as a mesh.
 
@@ -43,7 +48,7 @@ def mesh_obstacle(*, dx: float = 0.02, h_over_dx: float = 1.5, c0: Optional[floa
         c0: speed of sound [m/s]; default 10 sqrt(2 g 0.3 m).
         **solver_options: any other SolverConfig field (artificial viscosity alpha default 0.02, ...).
     """
-    solver_options.setdefault("alpha", 0.02)
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     b = SceneBuilder(dim=3, dx=dx, h_over_dx=h_over_dx, c0=c0, name="mesh_obstacle")
     b.tank([0.0, 0.0, 0.0], list(TANK), name="tank")
     b.fluid(Box(*COLUMN), name="column")
@@ -56,4 +61,5 @@ CASE = Case(
     builder=mesh_obstacle,
     t_end=1.0,
     summary="a 3D water column hits a bridge pier given as a triangle mesh (examples/mesh_obstacle.toml, examples/pier.stl)",
+    solver_defaults=SOLVER_DEFAULTS,
 )

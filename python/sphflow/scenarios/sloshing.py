@@ -26,6 +26,11 @@ def first_mode_period(length: float, depth: float, g: float = GRAVITY) -> float:
     return 2.0 * math.pi / natural_frequency(1, length, depth, g)
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them).
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.02}
+
+
 def sloshing(*, dx: float = 0.01, amplitude: float = 0.01, period: float = 1.3, h_over_dx: float = 1.5, c0: Optional[float] = None,
              **solver_options: Any) -> Scene:
     """Water sloshing in a tank on a sine shake table.
@@ -40,7 +45,7 @@ def sloshing(*, dx: float = 0.01, amplitude: float = 0.01, period: float = 1.3, 
     """
     from ..motion import SineTranslation
 
-    solver_options.setdefault("alpha", 0.02)
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     b = SceneBuilder(dim=2, dx=dx, h_over_dx=h_over_dx, c0=c0, name="sloshing")
     b.tank([0.0, 0.0], list(TANK), motion=SineTranslation(axis=0, amplitude=amplitude, period=period), name="tank")
     b.fluid(Box([0.0, 0.0], [TANK[0], DEPTH]), name="water")
@@ -63,4 +68,5 @@ CASE = Case(
     summary="a 2D tank on a sine shake table near its first sloshing mode (scene builder, sphflow.motion; examples/sloshing.toml)",
     outputs=("levels.csv", "levels.png"),
     probes=gauges,
+    solver_defaults=SOLVER_DEFAULTS,
 )

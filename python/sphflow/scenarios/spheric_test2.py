@@ -37,6 +37,11 @@ SENSORS = tuple((f"P{k + 1}", (_FRONT, 0.4715, 0.021 + 0.04 * k), (1, 0, 0)) for
     (f"P{k + 5}", (round(_FRONT - 0.021 - 0.04 * k, 4), 0.4715, _TOP), (0, 0, 1)) for k in range(4))
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them).
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.02}
+
+
 def spheric_test2(*, dx: float = 0.04, h_over_dx: float = 1.5, c0: Optional[float] = None, **solver_options: Any) -> Scene:
     """SPHERIC Test 2: a 3D dam break onto a box (Kleefsman et al. 2005).
 
@@ -48,7 +53,7 @@ def spheric_test2(*, dx: float = 0.04, h_over_dx: float = 1.5, c0: Optional[floa
             default dbc, which runs the whole record; "mdbc" wets the box's sensors but diverges in the
             first impact at dx = 0.04 m, docs/validation/spheric_test2.md).
     """
-    solver_options.setdefault("alpha", 0.02)
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     # The lattice puts a cell face on the box's front face (x = 0.8245 m), where the pressures are measured.
     b = SceneBuilder(dim=3, dx=dx, h_over_dx=h_over_dx, c0=c0, origin=[round(_FRONT % dx, 12), 0.0, 0.0], name="spheric_test2")
     b.tank([0.0, 0.0, 0.0], list(TANK), name="tank")
@@ -121,6 +126,7 @@ CASE = Case(
     outputs=("levels.csv", "levels.png", "pressures.csv", "pressures.png"),
     probes=gauges,
     validation=ValidationGroup("spheric_test2", _validate),
+    solver_defaults=SOLVER_DEFAULTS,
 )
 
 

@@ -23,6 +23,13 @@ from .case import Case, ValidationGroup
 from .scene import Scene
 
 
+#: The solver settings the case chooses over the core's defaults (``sphflow run``'s
+#: help shows them). Plain WCSPH fails on this flow: the stretching at the four
+#: hyperbolic points lines particles up and the kinetic energy collapses (the
+#: validation report shows it). Particle shifting keeps the distribution regular.
+SOLVER_DEFAULTS: dict[str, Any] = {"alpha": 0.0, "diffusion": "molteni", "shifting": 6.0}
+
+
 def taylor_green(
     *,
     n: int = 50,
@@ -72,10 +79,7 @@ def taylor_green(
     # The background pressure (if any) is added by the equation of state on top.
     densities = tait_density(pressure, rho0, c0, gamma)
     nu = speed * side / reynolds
-    # Plain WCSPH fails on this flow: the stretching at the four hyperbolic
-    # points lines particles up and the kinetic energy collapses (the
-    # validation report shows it). Particle shifting keeps the distribution regular.
-    solver_options = {"alpha": 0.0, "diffusion": "molteni", "shifting": 6.0, **solver_options}
+    solver_options = {**SOLVER_DEFAULTS, **solver_options}
     config = SolverConfig(h=h_over_dx * dx, spacing=dx, c0=c0, domain_lo=(0.0, 0.0), domain_hi=(side, side), periodic=(True, True),
                           rho0=rho0, gamma=gamma, gravity=(0.0, 0.0), viscosity=nu, **solver_options)
     params = dict(n=int(n), dx=dx, h_over_dx=h_over_dx, side=side, speed=speed, reynolds=reynolds, nu=nu, c0=c0, rho0=rho0,
@@ -235,4 +239,5 @@ CASE = Case(
     probes=lambda scene: [DecayProbe(scene)],
     validation=ValidationGroup("taylor_green", validate),
     errors=_errors,
+    solver_defaults=SOLVER_DEFAULTS,
 )

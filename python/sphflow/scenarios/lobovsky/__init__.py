@@ -81,6 +81,7 @@ CASE = Case(
     outputs=("sensors.csv", "sensors.png", "gauges.csv", "gauges.png"),
     probes=_probes,
     validation=ValidationGroup("lobovsky", _validate),
+    solver_defaults=IMPACT_SCHEME,
 )
 
 __all__ = ["CASE", "lobovsky"]
