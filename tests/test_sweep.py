@@ -277,6 +277,8 @@ def test_the_points_and_the_layout():
     assert local_layout(None, None, cores=8, n_runs=3) == (3, 1)
     with pytest.raises(ValueError, match="exceeds the 2 cores"):
         local_layout(2, 2, cores=2, n_runs=4)
+    with pytest.raises(ValueError, match="workers = 3 exceeds the 2 cores"):
+        local_layout(3, None, cores=2, n_runs=4)
     orders = observed_orders([0.04, 0.02, 0.01], [0.4, 0.1, 0.025])
     assert orders["fit"] == pytest.approx(2.0) and [p["order"] for p in orders["pairwise"]] == pytest.approx([2.0, 2.0])
     assert pareto_front([(1.0, 0.5), (2.0, 0.6), (3.0, 0.1), (0.5, 0.9)]) == [3, 0, 2]

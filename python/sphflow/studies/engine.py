@@ -51,7 +51,10 @@ def local_layout(workers: Optional[int], threads_per_run: Optional[int], cores: 
                              "runs would compete for them and their timings mean nothing")
         return workers, threads_per_run
     if workers is not None:
-        return workers, max(1, cores // workers) if workers <= cores else 1
+        if workers > cores:
+            raise ValueError(f"workers = {workers} exceeds the {cores} cores here: runs would compete for them and their "
+                             "timings mean nothing")
+        return workers, cores // workers
     threads = threads_per_run or 1
     return max(1, min(cores // threads, max(n_runs, 1))), threads
 
