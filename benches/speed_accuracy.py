@@ -246,6 +246,7 @@ def chart(results: dict, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     cases = [case for case in CASES if case in results]
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4.8), dpi=110)
@@ -266,7 +267,10 @@ def chart(results: dict, path: Path) -> None:
         ax.set_ylabel("relative error")
         ax.set_title(CASES[case], fontsize=10)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
+        # Labels on the decades only: a panel spanning less than one would crowd its minor ticks.
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        # Lobovsky's cheap runs are its worst: its lower left stays empty.
+        ax.legend(fontsize=6.5, loc="lower left" if case == "lobovsky" else "best", framealpha=0.6)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
