@@ -11,9 +11,9 @@ import pytest
 from sphflow.studies.engine import available_cores, local_cluster
 from sphflow.validation import CASES, run_all, write_report
 
-#: Per group, its cluster's start included for the first: a group's runs take
-#: up to about 40 s on a loaded 2-core machine.
-GROUP_TIMEOUT = 180
+#: Per group, its cluster's start included for the first: the stability
+#: group, the longest, takes about 130 s on two cores.
+GROUP_TIMEOUT = 300
 
 
 @pytest.fixture(scope="module")

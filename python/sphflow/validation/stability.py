@@ -1,5 +1,6 @@
 """Where methods fail: each case shows the failure and that it is detected,
-or that the better method survives."""
+or that the better method survives; the wall models side by side on their
+failures (:mod:`.wall_models`)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ from ..studies.calls import Call
 from .common import pyplot, stopwatch
 from .result import CaseResult
 from .tasks import run_tasks
+from .wall_models import calls as wall_model_calls
+from .wall_models import rows as wall_model_rows
 
 #: A probe on the back wall of the dam break: fluid within 3 dx of (0, 0.2 m).
 PROBE = np.array([0.0, 0.2])
@@ -205,8 +208,9 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
         "cubic spline": Call(min_distance_run, {"kernel": "cubic_spline", "h_over_dx": PAIRING_H_OVER_DX}),
         "wendland c2": Call(min_distance_run, {"kernel": "wendland_c2", "h_over_dx": PAIRING_H_OVER_DX}),
         "small c0": Call(small_sound_speed_run, {"dx": 0.05, "c0_over_u_max": 3.0, "t_end": 0.4}),
+        **wall_model_calls(),
     }
     done = dict(zip(calls, run_tasks("stability", out, [Call(c.function, c.kwargs, label) for label, c in calls.items()],
                                      scheduler=scheduler, threads_per_run=threads_per_run)))
     return (_too_large_dt(done["fixed dt"], done["adaptive dt"]) + _summation(out, done) + _no_diffusion(done["delta-SPH"], done["no diffusion"])
-            + _pairing(done["cubic spline"], done["wendland c2"]) + _small_sound_speed(done["small c0"]))
+            + _pairing(done["cubic spline"], done["wendland c2"]) + _small_sound_speed(done["small c0"]) + wall_model_rows(done))
