@@ -56,7 +56,7 @@ def render_config_stub(settings: Sequence[Setting] = SETTINGS) -> str:
         "    @property",
         "    def annotation(self) -> str: ...",
         "    def default_text(self) -> str: ...",
-        "    def describe(self) -> str: ...",
+        "    def describe(self, case_default: Any = None) -> str: ...",
         "",
         "SETTINGS: tuple[Setting, ...]",
         "",
