@@ -87,6 +87,7 @@ FAILS: dict[str, set[str]] = {"DBC": {"gap"}, "mDBC": {"runs through"}}
 REPORTED: dict[str, set[str]] = {"DBC": {"stickiness"}}
 STICKINESS_NOTE = "at the issue's bound (10%) at this size: the dam-break group's rows give 10.8% at 25 across, 9.9% at 50"
 
+
 def floor_gap(positions: np.ndarray, kinds: np.ndarray, dx: float, x_max: float) -> float:
     """The mean height of the lowest fluid particle over the floor (y = 0),
     in columns dx wide from 2 dx to ``x_max`` [m], over dx [-]."""
