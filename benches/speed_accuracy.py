@@ -132,7 +132,7 @@ def lobovsky_points(h_over_dx_values) -> dict:
             r = run_one(HEIGHT / ratio, LOBOVSKY_T_END, settings, threads=threads)
             diverged = r["rec"]["diverged"]
             peaks = r["cmp"]["peaks"].values()
-            error = None if diverged else max(abs(p["value"] - p["median"]) / p["median"] for p in peaks)
+            error = None if diverged else r["cmp"]["peak_error"]
             points[f"sphflow {name}"].append({"h_over_dx": ratio, "n_particles": r["n"], "n_steps": r["steps"], "error": error,
                                               "wall_s": r["loop_s"], "status": f"diverged: {diverged}" if diverged else "completed",
                                               "peaks": [p["value"] for p in peaks]})

@@ -163,7 +163,7 @@ def impact_run(*, settings: dict[str, Any], threads: Optional[int] = None, run_d
 
     r = run_one(LOBOVSKY_HEIGHT / LOBOVSKY_H_OVER_DX, 3.2, settings, threads=threads)
     peaks = r["cmp"]["peaks"].values()
-    return {"lowest": r["cmp"]["min_pressure"], "peak_error": max(abs(p["value"] - p["median"]) / p["median"] for p in peaks),
+    return {"lowest": r["cmp"]["min_pressure"], "peak_error": r["cmp"]["peak_error"],
             "wet": bool(max(p["value"] for p in peaks) >= ARRIVAL_LEVEL), "diverged": r["rec"]["diverged"], "wall_s": r["wall"]}
 
 

@@ -1,8 +1,9 @@
 """What the Lobovský case compares with the experiment, from a record of
 ``sensors.record`` (T = t sqrt(g/H), p / (rho g H), h / H) and the data of
-``reference``: the first impact's peak at each sensor, its arrival, the
-lowest wall pressure (the ringing), the share of time sensor 2 spends inside
-the experiment's ensemble band, and the gauges' RMS error."""
+``reference``: the first impact's peak at each sensor (and their largest
+relative error), its arrival, the lowest wall pressure (the ringing), the
+share of time sensor 2 spends inside the experiment's ensemble band, and
+the gauges' RMS error."""
 
 from __future__ import annotations
 
@@ -44,6 +45,8 @@ def compare(rec: dict[str, NDArray[np.float64]]) -> dict[str, Any]:
     first = T <= FIRST_IMPACT_END
     peaks = peak_pressures()
     out["peaks"] = {s: {"value": float(np.max(p[first, s - 1])), **peaks[s]} for s in (1, 2, 3)}
+    # One number for the three: the largest relative deviation from the experiment's median peak.
+    out["peak_error"] = max(abs(v["value"] - v["median"]) / v["median"] for v in out["peaks"].values())
     T_exp, p_exp = single_event()
     out["arrival"] = {"value": first_crossing(T, p[:, 0], ARRIVAL_LEVEL), "experiment": first_crossing(T_exp, p_exp[1], ARRIVAL_LEVEL)}
     out["arrival"]["error"] = out["arrival"]["value"] - out["arrival"]["experiment"]
