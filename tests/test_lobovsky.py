@@ -1,9 +1,10 @@
 """The Lobovský et al. (2014) dam break at CI size (H/dx = 30, up to the
 first impact, T = 3.2): what fits there against the experiment: the
-impact's arrival at sensor 1, the water levels at the four gauges and the
-first-impact peaks, for the case's default (its impact scheme) and the
-core's symmetric scheme. The ringing and sensor 2's band are bounds of the
-full report (H/dx >= 60, `sphflow validate`; docs/validation/walls.md)."""
+impact's arrival at sensor 1 and the water levels at the four gauges, for
+the case's default (its impact scheme) and the core's symmetric scheme,
+and what tension at the free surface does to the first-impact peaks over
+ensemble members. The peaks, the ringing and sensor 2's band are bounds of
+the full report (H/dx >= 60, `sphflow validate`; docs/validation/walls.md)."""
 
 import math
 
@@ -15,7 +16,7 @@ from sphflow.scenarios import REGISTRY, lobovsky
 from sphflow.scenarios.lobovsky.observables import compare
 from sphflow.scenarios.lobovsky.reference import HEIGHT, SENSOR_HEIGHTS, peak_pressures
 from sphflow.scenarios.lobovsky.sensors import record
-from sphflow.scenarios.lobovsky.validation import SYMMETRIC
+from sphflow.scenarios.lobovsky.validation import SYMMETRIC, run_one
 
 DX = 0.01
 T_END = 3.2
@@ -87,7 +88,7 @@ def test_a_diverging_variant_gives_its_record_so_far_and_a_failing_row():
     the collapsing column leaves within a few hundred steps) is a result of the full report, not an abort
     of the validation: its record up to the divergence, and a "time
     reached" row below the planned end that fails, with the error's message."""
-    from sphflow.scenarios.lobovsky.validation import _rows, run_one
+    from sphflow.scenarios.lobovsky.validation import _rows
 
     r = run_one(DX, T_END, {"density_window": (0.995, 1.006)}, threads=1)
     assert "diverged" in r["rec"]["diverged"] and len(r["rec"]["T"]) >= 1
@@ -98,24 +99,31 @@ def test_a_diverging_variant_gives_its_record_so_far_and_a_failing_row():
 
 
 
+def _members(settings, seeds):
+    """Ensemble members (the scene perturbed by JITTER spacings) at DX up to T_END."""
+    return [run_one(DX, T_END, settings, seed=seed, threads=1)["cmp"] for seed in seeds]
+
+
 @pytest.mark.slow
-def test_without_tension_at_the_free_surface_the_first_impact_peaks_are_the_experiment_s(impact):
+@pytest.mark.timeout(180)
+def test_tension_at_the_free_surface_lifts_the_peaks_above_the_band_and_rings():
     """The thin sheet that the surge throws up the wall goes into tension
     under the continuity equation and drags itself back, ringing; under the
     default's `tension="bulk"` its particles (support cut by the surface)
-    hold none. At CI size (H/dx = 30) the default's peaks at sensors 1-3 are
-    then inside Lobovsky's 95% band of 100 runs (refdata peak table). (At
-    H/dx = 60 sensors 1 and 2 are still above it: docs/validation/walls.md.)"""
-    _, _, c = impact
-    for sensor in (1, 2, 3):
-        peak = c["peaks"][sensor]
-        assert peak["p2.5"] <= peak["value"] <= peak["p97.5"], (sensor, peak)
-
-
-@pytest.mark.slow
-def test_with_tension_everywhere_the_same_scheme_overshoots_the_band():
-    """The counterpart of the test above: the default with tension wherever
-    the equation of state gives it reads sensors 2 and 3 above the band's top."""
-    _, _, c = _first_impact(tension="everywhere")
-    for sensor in (2, 3):
-        assert c["peaks"][sensor]["value"] > c["peaks"][sensor]["p97.5"], (sensor, c["peaks"][sensor])
+    hold none. A first-impact peak is one draw of a distribution (a member
+    displaced by 1% of a spacing reads sensor 1 anywhere in 3.3-5.8 rho g H
+    at this size: docs/validation/walls.md), so the test compares members:
+    with tension everywhere every member reads sensor 3 above the
+    experiment's 95% band of peaks (2.1-2.6 against its 1.69 over five
+    members) and rings below -2 rho g H (-2.9 to -3.9); every default member
+    reads sensor 3 lower than any of those (1.4-1.8 over ten) and rings
+    less (-0.1 to -1.3)."""
+    seeds = (0, 1)
+    tension = _members({"tension": "everywhere"}, seeds)
+    default = _members({}, seeds)
+    for c in tension:
+        assert c["peaks"][3]["value"] > c["peaks"][3]["p97.5"], c["peaks"][3]
+        assert c["min_pressure"] < -2.0, c["min_pressure"]
+    for c in default:
+        assert c["peaks"][3]["value"] < min(t["peaks"][3]["value"] for t in tension), c["peaks"][3]
+        assert c["min_pressure"] > max(t["min_pressure"] for t in tension), c["min_pressure"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
 import numpy as np
@@ -68,6 +68,21 @@ class Scene:
             return []
         return [f"the fluid is only {layers[axis]} particles across along {'xyz'[axis]} (dx = {self.config.spacing:g} m): "
                 f"fewer than {MIN_PARTICLES_ACROSS}, too coarse to trust; use a smaller dx"]
+
+    def perturbed(self, amplitude: float, seed: int) -> "Scene":
+        """A copy whose fluid particles are each displaced by independent
+        uniform offsets in [-amplitude, amplitude] spacings along every axis
+        (walls, velocities, masses and densities as built): one member of an
+        ensemble of runs, for observables that a flow amplifies from
+        perturbations far below the resolution (an impact's peak pressure).
+        The same seed gives the same copy."""
+        if not (np.isfinite(amplitude) and 0.0 <= amplitude < 0.5):
+            raise ValueError(f"amplitude must be in [0, 0.5) spacings (a particle stays in its own cell), got {amplitude!r}")
+        rng = np.random.default_rng(seed)
+        positions = self.positions.copy()
+        fluid = self.kinds == FLUID
+        positions[fluid] += rng.uniform(-amplitude, amplitude, size=positions[fluid].shape) * self.config.spacing
+        return replace(self, positions=positions, params={**self.params, "perturbation": {"amplitude": amplitude, "seed": seed}})
 
     def simulation(self, threads: Optional[int] = None, **solver_options: Any) -> Simulation:
         """A fresh simulation of this scene (optionally with other settings)."""

@@ -19,6 +19,7 @@ import numpy as np
 from ...validation.common import pyplot, stopwatch
 from ...validation.result import CaseResult
 from . import lobovsky
+from .ensemble import JITTER, ensemble_chart, statistics
 from .observables import compare
 from .reference import GAUGES, HEIGHT, sensor2_band, single_event, water_levels
 from .sensors import record
@@ -43,14 +44,18 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
 ]
 
 
-def run_one(dx: float, T_end: float, settings: dict[str, Any], *, threads: Optional[int] = None,
+def run_one(dx: float, T_end: float, settings: dict[str, Any], *, seed: Optional[int] = None, threads: Optional[int] = None,
             run_dir: Optional[Path] = None) -> dict[str, Any]:
     """One variant at spacing ``dx`` [m] to ``T_end`` (in T = t sqrt(g/H)),
     the sensors every step (:func:`.sensors.record`): one task on the sweep
-    engine (run_dir unused). rec, cmp (:func:`.observables.compare`), wall
-    [s] (with the sensors' sampling), loop_s [s] (the step loop alone), n
-    particles, h [m], steps, rate [particle-steps/s, the step loop's]."""
+    engine (run_dir unused). With a ``seed``, the ensemble member of that
+    seed (the scene perturbed by :data:`.ensemble.JITTER` spacings). rec,
+    cmp (:func:`.observables.compare`), wall [s] (with the sensors'
+    sampling), loop_s [s] (the step loop alone), n particles, h [m], steps,
+    rate [particle-steps/s, the step loop's]."""
     scene = lobovsky(dx=dx, **settings)
+    if seed is not None:
+        scene = scene.perturbed(JITTER, seed)
     sim = scene.simulation(threads=threads)
     with stopwatch() as elapsed:
         rec = record(scene, sim, T_end / math.sqrt(scene.params["g"] / HEIGHT))
@@ -95,6 +100,35 @@ def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol
     return rows
 
 
+#: The ensemble's members: (count, T_end) at CI size and in the full report.
+ENSEMBLE_QUICK, ENSEMBLE_FULL = (4, 3.2), (12, 7.0)
+
+
+def _ensemble_rows(stats: dict[str, Any], res: str, wall: float, bounded: bool) -> list[CaseResult]:
+    """The ensemble's rows: each sensor's median peak against the
+    experiment's 95% band of peaks (bounded in the full report), the
+    members' own 2.5-97.5% range, the median arrival error, the lowest
+    pressure, and sensor 2's band share of the members' median."""
+    case = f"Lobovsky (default, ensemble of {stats['n']}, jitter {JITTER:g} dx)"
+    rows = []
+    for s, peak in stats["peaks"].items():
+        exp = peak["experiment"]
+        for metric, tol, kind in ((f"sensor {s} first-impact peak, members' median, <= 97.5th pct.", exp["p97.5"], "max"),
+                                  (f"sensor {s} first-impact peak, members' median, >= 2.5th pct.", exp["p2.5"], "min")):
+            rows.append(CaseResult(case, REFERENCE + ", Table 2", metric, peak["median"], tol if bounded else None, res, wall,
+                                   kind=kind if bounded else "info", chart="lobovsky_ensemble.png",
+                                   details={"members": peak["values"], "experiment": exp}))
+        for q in ("p2.5", "p97.5"):
+            rows.append(CaseResult(case, REFERENCE + ", Table 2", f"sensor {s} first-impact peak, members' {q[1:]}th pct. "
+                                   f"(experiment's {exp[q]:.3g})", peak[q], None, res, wall, kind="info", chart="lobovsky_ensemble.png"))
+    rows.append(CaseResult(case, REFERENCE + ", measured event", "members' median arrival error T - T_exp at sensor 1",
+                           stats["arrival_error"], None, res, wall, kind="info"))
+    rows.append(CaseResult(case, REFERENCE, "lowest sensor pressure p/(rho g H) of any member", stats["lowest"], None, res, wall, kind="info"))
+    rows.append(CaseResult(case, REFERENCE + ", ensemble", "share of the window with the members' median of sensor 2 inside the band",
+                           stats["band_fraction_of_median"], None, res, wall, kind="info", chart="lobovsky_ensemble.png"))
+    return rows
+
+
 def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_run: Optional[int] = None) -> list[CaseResult]:
     """The group's rows and lobovsky.png: each variant one task on the sweep
     engine (``scheduler``, ``threads_per_run``: a shared cluster's,
@@ -106,9 +140,13 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
         dx, T_end, variants, bounded = 0.01, 3.2, VARIANTS[:1], {"arrival", "levels", "run"}
     else:
         dx, T_end, variants, bounded = 0.005, 7.0, VARIANTS, {"peaks", "arrival", "ringing", "band", "levels", "run"}
+    members, T_members = ENSEMBLE_QUICK if quick else ENSEMBLE_FULL
     results, runs = [], {}
-    done = run_tasks("lobovsky", out, [Call(run_one, {"dx": dx, "T_end": T_end, "settings": settings}, name) for name, settings in variants],
-                     scheduler=scheduler, threads_per_run=threads_per_run)
+    calls = [Call(run_one, {"dx": dx, "T_end": T_end, "settings": settings}, name) for name, settings in variants]
+    calls += [Call(run_one, {"dx": dx, "T_end": T_members, "settings": {}, "seed": seed}, f"ensemble member {seed}")
+              for seed in range(members)]
+    done = run_tasks("lobovsky", out, calls, scheduler=scheduler, threads_per_run=threads_per_run)
+    done, ensemble = done[:len(variants)], done[len(variants):]
     for (name, _), r in zip(variants, done):
         runs[name] = r
         res = f"H/dx = {round(HEIGHT / dx)}, {r['n']} particles, {r['steps']} steps"
@@ -118,6 +156,10 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
         arrival_tol = max(ARRIVAL_TOL, r["h"] / HEIGHT)
         results += _rows(name, r, res, bounded if name == "default" else set(), arrival_tol, T_end)
     _chart(out / "lobovsky.png", runs)
+    stats = statistics([r["cmp"] for r in ensemble], [r["rec"] for r in ensemble])
+    res = f"H/dx = {round(HEIGHT / dx)}, {members} runs to T = {T_members:g}"
+    results += _ensemble_rows(stats, res, sum(r["wall"] for r in ensemble), bounded=not quick)
+    ensemble_chart(out / "lobovsky_ensemble.png", stats, [r["rec"] for r in ensemble])
     return results
 
 
