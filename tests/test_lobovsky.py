@@ -106,7 +106,7 @@ def _members(settings, seeds):
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_tension_at_the_free_surface_lifts_the_peaks_above_the_band_and_rings():
+def test_tension_at_the_free_surface_lifts_sensor_3_s_peak_above_the_band_and_rings():
     """The thin sheet that the surge throws up the wall goes into tension
     under the continuity equation and drags itself back, ringing; under the
     default's `tension="bulk"` its particles (support cut by the surface)
