@@ -12,7 +12,7 @@ import pytest
 
 from sphflow.cli import _parser
 from sphflow.scenarios import REGISTRY, dam_break
-from sphflow.scenarios.case import builder_parameters, docstring_args
+from sphflow.scenarios.case import MEMBER_PARAMETERS, builder_parameters, docstring_args
 from sphflow.scenarios.dam_break.front import SurgeFrontProbe
 from sphflow.scenarios.dam_break.reference import front_reference_for
 
@@ -81,9 +81,12 @@ def test_every_builder_parameter_has_a_unit_and_a_text(name):
 def test_cli_options_are_the_builder_parameters(name):
     sub = run_subparser(name)
     case_dests = {a.dest[len("case."):] for a in sub._actions if a.dest.startswith("case.")}
-    assert case_dests == builder_keywords(REGISTRY[name].builder)
+    # The builder's keywords, and an ensemble member's, which no builder names itself.
+    member = {p.name for p in MEMBER_PARAMETERS}
+    assert not member & builder_keywords(REGISTRY[name].builder)
+    assert case_dests == builder_keywords(REGISTRY[name].builder) | member
     flags = {flag for a in sub._actions for flag in a.option_strings}
-    for keyword in builder_keywords(REGISTRY[name].builder):
+    for keyword in builder_keywords(REGISTRY[name].builder) | member:
         assert "--" + keyword.replace("_", "-") in flags
     for common in ("--t-end", "--frames", "--threads", "--out", "--no-progress", "--no-picture", "--cv", "--box",
                    "--kernel", "--alpha", "--cfl", "--fixed-dt"):
@@ -251,3 +254,36 @@ def test_a_channel_refuses_a_viscosity_naming_its_nu():
 
     with pytest.raises(ValueError, match="viscosity.*nu"):
         poiseuille(dx=1e-4, viscosity=1e-5)
+
+
+def test_an_ensemble_member_of_any_case_runs_from_the_command_line(tmp_path):
+    """--perturb and --seed make the run one member of an ensemble: the
+    summary's params say which, and the same seed gives the same particles."""
+    out = tmp_path / "member"
+    done = sphflow("run", "still-tank", "--dx", "0.1", "--perturb", "0.01", "--seed", "2", "--t-end", "0.002", "--frames", "1",
+                   "--no-progress", "--no-picture", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["params"]["perturbation"] == {"amplitude": 0.01, "seed": 2}
+    case = REGISTRY["still-tank"]
+    built, member = case.build(dx=0.1), case.build(dx=0.1, perturb=0.01, seed=2)
+    moved = abs(member.positions - built.positions).max(axis=1)
+    assert (moved[built.kinds == 0] > 0).all() and (moved[built.kinds != 0] == 0).all()
+    assert (case.build(dx=0.1, perturb=0.01, seed=2).positions == member.positions).all()
+
+
+@pytest.mark.parametrize("flags, named", [(["--perturb", "0.5"], "perturb"), (["--perturb", "-0.1"], "perturb"),
+                                          (["--seed", "3"], "seed")])
+def test_a_bad_ensemble_member_is_one_line_naming_the_option(flags, named, tmp_path):
+    done = sphflow("run", "still-tank", "--dx", "0.1", *flags, "--t-end", "0.002", "--no-progress", "--out", str(tmp_path / "r"))
+    assert done.returncode != 0
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0] and "Traceback" not in done.stderr, done.stderr
+
+
+def test_a_sweep_varies_the_ensemble_member():
+    from sphflow.studies.points import parse_param
+
+    case = REGISTRY["lobovsky"]
+    assert parse_param(case, "seed=0,1,2") == ("seed", [0, 1, 2])
+    assert parse_param(case, "perturb=0.01") == ("perturb", [0.01])

@@ -100,16 +100,17 @@ def _case_dest(name: str) -> str:
 
 
 def add_case_options(parser: argparse.ArgumentParser, case: Case) -> None:
-    """One option per parameter of the case's builder (omitted: the builder's default)."""
+    """One option per parameter of the case's builder and the ensemble
+    member's (omitted: the builder's default)."""
     group = parser.add_argument_group(f"{case.name} (sphflow.scenarios.{case.builder.__name__})")
-    for p in case.parameters():
+    for p in case.run_parameters():
         group.add_argument(p.flag, dest=_case_dest(p.name), type=p.kind, choices=p.choices, metavar=None if p.choices else p.name.upper(),
                            help=p.help())
 
 
 def case_options(args: argparse.Namespace, case: Case) -> dict[str, Any]:
     """The case parameters given on the command line, as builder keywords."""
-    values = {p.name: getattr(args, _case_dest(p.name)) for p in case.parameters()}
+    values = {p.name: getattr(args, _case_dest(p.name)) for p in case.run_parameters()}
     return {name: value for name, value in values.items() if value is not None}
 
 
@@ -409,7 +410,7 @@ def _run(args: argparse.Namespace) -> int:
     case = REGISTRY[args.scenario]
     from .probe_tables import probes_from_options
 
-    scene = case.builder(**case.options_for(args.t_end, case_options(args, case)), **solver_options(args))
+    scene = case.build(**case.options_for(args.t_end, case_options(args, case)), **solver_options(args))
     asked = probes_from_options(args.probe, scene.config)
     for probe in asked:
         if f"{probe.name}.csv" in case.outputs or probe.name in ("flux", "final"):

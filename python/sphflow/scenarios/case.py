@@ -132,6 +132,32 @@ class Case:
         """
         return builder_parameters(self.builder)
 
+    def run_parameters(self) -> list[Parameter]:
+        """Every keyword of :meth:`build`: the builder's parameters, then the
+        ensemble member's (:data:`MEMBER_PARAMETERS`)."""
+        return self.parameters() + list(MEMBER_PARAMETERS)
+
+    def build(self, **keywords: Any) -> "Scene":
+        """The builder's scene for ``keywords``; with ``perturb`` > 0, the
+        ensemble member of ``seed`` (:meth:`Scene.perturbed`)."""
+        from .scene import check_perturbation
+
+        perturb, seed = check_perturbation(keywords.pop("perturb", 0.0), "perturb"), int(keywords.pop("seed", 0))
+        if perturb == 0.0 and seed != 0:
+            raise ValueError(f"seed: {seed} has no effect without perturb > 0 (the ensemble member's displacement)")
+        scene = self.builder(**keywords)
+        return scene.perturbed(perturb, seed) if perturb else scene
+
+
+#: The keywords of an ensemble member, which any case takes besides its
+#: builder's: a first-impact peak, say, is one draw from a distribution that
+#: perturbations far below the resolution sample.
+MEMBER_PARAMETERS = (
+    Parameter("perturb", float, 0.0, "dx", "an ensemble member: displace each fluid particle by an independent uniform offset "
+              "of up to this many spacings along each axis, below 0.5 [dx]"),
+    Parameter("seed", int, 0, "-", "the ensemble member's random seed, with perturb [-]"),
+)
+
 
 def docstring_args(doc: Optional[str]) -> dict[str, str]:
     """The entries of a docstring's ``Args:`` section: {name: text}, the text

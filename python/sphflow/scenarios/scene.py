@@ -18,6 +18,14 @@ from ..state import FLUID, WALL
 MIN_PARTICLES_ACROSS = 10
 
 
+def check_perturbation(amplitude: float, name: str = "amplitude") -> float:
+    """``amplitude`` [spacings] if it is in [0, 0.5), so that each perturbed
+    particle stays inside its own cell; else ValueError naming ``name``."""
+    if not (isinstance(amplitude, (int, float)) and np.isfinite(amplitude) and 0.0 <= amplitude < 0.5):
+        raise ValueError(f"{name} must be in [0, 0.5) spacings (a particle stays in its own cell), got {amplitude!r}")
+    return float(amplitude)
+
+
 @dataclass
 class Scene:
     """Particles (N of them, D = 2 or 3) and settings for one case.
@@ -76,8 +84,7 @@ class Scene:
         ensemble of runs, for observables that a flow amplifies from
         perturbations far below the resolution (an impact's peak pressure).
         The same seed gives the same copy."""
-        if not (np.isfinite(amplitude) and 0.0 <= amplitude < 0.5):
-            raise ValueError(f"amplitude must be in [0, 0.5) spacings (a particle stays in its own cell), got {amplitude!r}")
+        check_perturbation(amplitude)
         rng = np.random.default_rng(seed)
         positions = self.positions.copy()
         fluid = self.kinds == FLUID

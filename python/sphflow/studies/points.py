@@ -63,9 +63,10 @@ def _setting_parser(kind: str, choices: Sequence[str]) -> Optional[Callable[[str
 
 
 def sweepables(case: Case) -> dict[str, Sweepable]:
-    """Every name a sweep of ``case`` may vary: the builder's parameters,
-    then the solver's model settings that the builder does not name."""
-    out = {p.name: Sweepable(p.name, _choice(p.kind, p.choices), f"a parameter of {case.name}") for p in case.parameters()}
+    """Every name a sweep of ``case`` may vary: the builder's parameters and
+    the ensemble member's (perturb, seed), then the solver's model settings
+    that the builder does not name."""
+    out = {p.name: Sweepable(p.name, _choice(p.kind, p.choices), f"a parameter of {case.name}") for p in case.run_parameters()}
     for s in SETTINGS:
         parse = _setting_parser(s.kind, s.choices) or _no_text_form(s.name)
         if s.group == "model" and s.name not in out:

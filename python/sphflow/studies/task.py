@@ -98,7 +98,7 @@ def _build(point: dict[str, Any], out: Path) -> tuple[Any, list, Optional[float]
         frame_dt = point["scene_file"].get("frame_dt")
     else:
         case = REGISTRY[point["case"]]
-        scene = case.builder(**point["settings"])
+        scene = case.build(**point["settings"])
         probes, frame_dt = list(case.probes(scene)), None
     if point.get("probes"):
         from .points import load_probes
