@@ -110,6 +110,9 @@ def write(tmp_path, text, name="bad.toml"):
     (("[[wall]]", '[[wall]]\nbox = { min = [0.8, 0.0], max = [0.9, 0.1] }\nopen_faces = ["top"]\n[[wall]]'), ValueError,
      r'bad.toml: \[\[wall\]\] #1: open_faces = \[.top.\] needs solid = "outside"'),
     (("[[wall]]", "[outptu]\n[[wall]]"), ValueError, r"bad.toml: the file outptu = \{\}: unknown key"),
+    (("t_end = 0.01", "t_end = 0.01\nperturb = 0.5"), ValueError, r"\[scene\] perturb = 0.5: perturb must be in \[0, 0.5\)"),
+    (("t_end = 0.01", "t_end = 0.01\nperturb = 0.01\nseed = -1"), ValueError, r"\[scene\] seed = -1: expected a whole number >= 0"),
+    (("t_end = 0.01", "t_end = 0.01\nseed = 2"), ValueError, r"bad.toml: \[scene\] seed = 2: has no effect without perturb"),
 ])
 def test_bad_scene_files_fail_in_one_line(tmp_path, edit, error, pattern):
     old, new = edit
@@ -118,6 +121,20 @@ def test_bad_scene_files_fail_in_one_line(tmp_path, edit, error, pattern):
     with pytest.raises(error, match=pattern) as err:
         load_scene_file(path).scene()
     assert "\n" not in str(err.value)
+
+
+def test_an_ensemble_member_of_a_scene_file(tmp_path):
+    """[scene] perturb and seed: the fluid displaced by up to perturb
+    spacings, the walls as built; the same seed, the same member."""
+    built = load_scene_file(write(tmp_path, GOOD, "tank.toml")).scene()
+    member_file = write(tmp_path, GOOD.replace("t_end = 0.01", "t_end = 0.01\nperturb = 0.02\nseed = 5"), "member.toml")
+    member = load_scene_file(member_file).scene()
+    fluid = built.kinds == 0
+    moved = np.abs(member.positions - built.positions)
+    assert np.array_equal(member.positions[~fluid], built.positions[~fluid])
+    assert 0 < moved[fluid].max() <= 0.02 * 0.01
+    assert member.params["perturbation"] == {"amplitude": 0.02, "seed": 5}
+    assert np.array_equal(load_scene_file(member_file).scene().positions, member.positions)
 
 
 def test_missing_files(tmp_path):

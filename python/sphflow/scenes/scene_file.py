@@ -39,7 +39,7 @@ MOTIONS = {"fixed": "fixed", "translation": "translation", "sine": "sine_transla
 
 #: The keys of [scene].
 SCENE_KEYS = ("dim", "dx", "t_end", "gravity", "h_over_dx", "rho0", "c0", "gamma", "origin", "domain", "periodic", "max_particles",
-              "name")
+              "name", "perturb", "seed")
 
 #: [solver] takes the model and run settings; the scene settings come from [scene].
 SOLVER_KEYS = {s.name: s for s in SETTINGS if s.group in ("model", "run")}
@@ -120,6 +120,20 @@ def _count(value: Any) -> int:
     if value < 1:
         raise ValueError("expected a whole number >= 1")
     return value
+
+
+def _whole(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError("expected a whole number")
+    if value < 0:
+        raise ValueError("expected a whole number >= 0")
+    return value
+
+
+def _perturbation(value: Any) -> float:
+    from ..scenarios.scene import check_perturbation
+
+    return check_perturbation(_number(value), "perturb")
 
 
 def _boolean(value: Any) -> bool:
@@ -243,6 +257,7 @@ class SceneFile:
     builder: SceneBuilder
     solver: dict[str, Any]
     t_end: float
+    member: tuple[float, int] = (0.0, 0)  # an ensemble member's (perturb [dx], seed); perturb 0: the scene as built
     n_frames: int = 50
     frame_dt: Optional[float] = None
     checkpoint_every: Optional[float] = None
@@ -258,9 +273,11 @@ class SceneFile:
         if t_end is not None:
             self.builder.t_end = float(t_end)
         try:
-            return self.builder.build(**{**self.solver, **solver_options})
+            built = self.builder.build(**{**self.solver, **solver_options})
         except (ValueError, TypeError) as err:
             raise type(err)(f"{self.path.name}: {err}") from None
+        perturb, seed = self.member
+        return built.perturbed(perturb, seed) if perturb else built
 
     def probes(self, scene) -> list:
         """The run's probes: one ControlVolumeProbe per [[control_volume]], and
@@ -328,6 +345,9 @@ def load_scene_file(path: os.PathLike | str, overrides: Optional[dict[str, Any]]
         c0=scene.take("c0", _positive, None), gamma=scene.take("gamma", _positive, 7.0), origin=scene.take("origin", vec, None),
         max_particles=scene.take("max_particles", _count, None), name=scene.take("name", _text, path.stem),
         periodic=scene.take("periodic", _flags(dim), None))
+    member = (scene.take("perturb", _perturbation, 0.0), scene.take("seed", _whole, 0))
+    if member[0] == 0.0 and member[1] != 0:
+        raise ValueError(f"{path.name}: [scene] seed = {member[1]}: has no effect without perturb > 0 (the ensemble member's displacement)")
     scene.done()
     try:
         builder = SceneBuilder(dim=dim, dx=dx, gravity=gravity, domain=domain, t_end=t_end, **builder_args)
@@ -377,7 +397,7 @@ def load_scene_file(path: os.PathLike | str, overrides: Optional[dict[str, Any]]
     output = _Table(top.take("output", lambda v: v, {}), "[output]", path, ("frames", "frame_dt", "checkpoint_every", "picture"))
     if output.has("frames") and output.has("frame_dt"):
         raise ValueError(f"{path.name}: [output] frames and frame_dt exclude each other; give one")
-    result = SceneFile(path, builder, solver, t_end, n_frames=output.take("frames", _count, 50),
+    result = SceneFile(path, builder, solver, t_end, member=member, n_frames=output.take("frames", _count, 50),
                        frame_dt=output.take("frame_dt", _positive, None), checkpoint_every=output.take("checkpoint_every", _positive, None),
                        picture=output.take("picture", _boolean, True))
     output.done()
@@ -423,7 +443,7 @@ def _control_volume(t: _Table, reader: _Reader, dim: int) -> dict[str, Any]:
     else:
         z = t.take("z", _number, 0.0)
         surface = t.take("file", lambda v: load(reader.file(v), dim=dim, z=z))
-    options = {"refine": t.take("refine", _levels, 0)}
+    options = {"refine": t.take("refine", _whole, 0)}
     max_edge = t.take("max_edge", _non_negative, None)
     if max_edge is not None:
         options["max_edge"] = max_edge or None
@@ -441,14 +461,6 @@ def _one_of(*choices: Any) -> Callable[[Any], Any]:
         return value
 
     return check
-
-
-def _levels(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise TypeError("expected a whole number")
-    if value < 0:
-        raise ValueError("expected a whole number >= 0")
-    return value
 
 
 def _non_negative(value: Any) -> float:
