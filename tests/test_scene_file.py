@@ -135,6 +135,12 @@ def test_an_ensemble_member_of_a_scene_file(tmp_path):
     assert 0 < moved[fluid].max() <= 0.02 * 0.01
     assert member.params["perturbation"] == {"amplitude": 0.02, "seed": 5}
     assert np.array_equal(load_scene_file(member_file).scene().positions, member.positions)
+    # A sweep checks each swept value alone (a seed without its perturb
+    # reads), and builds the point with both.
+    path = write(tmp_path, GOOD, "sweep.toml")
+    load_scene_file(path, {"scene.seed": 1})
+    swept = load_scene_file(path, {"scene.seed": 5, "scene.perturb": 0.02}).scene()
+    assert np.array_equal(swept.positions, member.positions)
 
 
 def test_missing_files(tmp_path):

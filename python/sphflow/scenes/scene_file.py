@@ -276,7 +276,10 @@ class SceneFile:
             built = self.builder.build(**{**self.solver, **solver_options})
         except (ValueError, TypeError) as err:
             raise type(err)(f"{self.path.name}: {err}") from None
+        # Checked here, not on reading: a sweep checks each swept value alone.
         perturb, seed = self.member
+        if perturb == 0.0 and seed != 0:
+            raise ValueError(f"{self.path.name}: [scene] seed = {seed}: has no effect without perturb > 0 (the ensemble member's displacement)")
         return built.perturbed(perturb, seed) if perturb else built
 
     def probes(self, scene) -> list:
@@ -346,8 +349,6 @@ def load_scene_file(path: os.PathLike | str, overrides: Optional[dict[str, Any]]
         max_particles=scene.take("max_particles", _count, None), name=scene.take("name", _text, path.stem),
         periodic=scene.take("periodic", _flags(dim), None))
     member = (scene.take("perturb", _perturbation, 0.0), scene.take("seed", _whole, 0))
-    if member[0] == 0.0 and member[1] != 0:
-        raise ValueError(f"{path.name}: [scene] seed = {member[1]}: has no effect without perturb > 0 (the ensemble member's displacement)")
     scene.done()
     try:
         builder = SceneBuilder(dim=dim, dx=dx, gravity=gravity, domain=domain, t_end=t_end, **builder_args)
