@@ -32,6 +32,12 @@ def test_an_amplitude_outside_a_cell_is_refused_by_name(amplitude):
         lobovsky(dx=0.01).perturbed(amplitude, seed=0)
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, True])
+def test_a_seed_that_is_no_whole_number_is_refused_by_name(seed):
+    with pytest.raises(ValueError, match="seed"):
+        lobovsky(dx=0.01).perturbed(JITTER, seed=seed)
+
+
 def _member(peaks, sensor2, arrival=0.01, lowest=-0.2, share=0.5):
     """A comparison and a record as compare() and record() give them: sensor
     2's pressure the function ``sensor2`` of T, the others zero."""

@@ -273,7 +273,7 @@ def test_an_ensemble_member_of_any_case_runs_from_the_command_line(tmp_path):
 
 
 @pytest.mark.parametrize("flags, named", [(["--perturb", "0.5"], "perturb"), (["--perturb", "-0.1"], "perturb"),
-                                          (["--seed", "3"], "seed")])
+                                          (["--seed", "3"], "seed"), (["--perturb", "0.01", "--seed", "-1"], "seed")])
 def test_a_bad_ensemble_member_is_one_line_naming_the_option(flags, named, tmp_path):
     done = sphflow("run", "still-tank", "--dx", "0.1", *flags, "--t-end", "0.002", "--no-progress", "--out", str(tmp_path / "r"))
     assert done.returncode != 0

@@ -142,7 +142,7 @@ class Case:
         ensemble member of ``seed`` (:meth:`Scene.perturbed`)."""
         from .scene import check_perturbation
 
-        perturb, seed = check_perturbation(keywords.pop("perturb", 0.0), "perturb"), int(keywords.pop("seed", 0))
+        perturb, seed = check_perturbation(keywords.pop("perturb", 0.0), "perturb"), keywords.pop("seed", 0)
         if perturb == 0.0 and seed != 0:
             raise ValueError(f"seed: {seed} has no effect without perturb > 0 (the ensemble member's displacement)")
         scene = self.builder(**keywords)

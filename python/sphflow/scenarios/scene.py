@@ -85,6 +85,8 @@ class Scene:
         perturbations far below the resolution (an impact's peak pressure).
         The same seed gives the same copy."""
         check_perturbation(amplitude)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a whole number >= 0, got {seed!r}")
         rng = np.random.default_rng(seed)
         positions = self.positions.copy()
         fluid = self.kinds == FLUID
