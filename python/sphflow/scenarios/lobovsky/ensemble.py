@@ -35,15 +35,15 @@ def _percentiles(values: Sequence[float]) -> dict[str, float]:
     return {"p2.5": float(lo), "median": float(mid), "p97.5": float(hi)}
 
 
-def sensor2_median_series(records: Sequence[dict[str, NDArray[np.float64]]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The members' median of sensor 2's pressure at the experiment band's
-    instants inside the comparison window that every member reached:
-    (T, p / (rho g H))."""
+def sensor2_series(records: Sequence[dict[str, NDArray[np.float64]]]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Each member's sensor 2 pressure at the experiment band's instants
+    inside the comparison window that every member reached: (the window as
+    a mask of the band's instants, the pressures (members, instants) in
+    p / (rho g H))."""
     Tb = sensor2_band()[0]
     T_end = min(BAND_WINDOW[1], min(float(r["T"][-1]) for r in records))
     window = (Tb >= BAND_WINDOW[0]) & (Tb <= T_end)
-    series = np.array([np.interp(Tb[window], r["T"], r["p"][:, 1]) for r in records])
-    return Tb[window], np.median(series, axis=0)
+    return window, np.array([np.interp(Tb[window], r["T"], r["p"][:, 1]) for r in records])
 
 
 def statistics(comparisons: Sequence[dict[str, Any]], records: Sequence[dict[str, NDArray[np.float64]]]) -> dict[str, Any]:
@@ -72,10 +72,10 @@ def statistics(comparisons: Sequence[dict[str, Any]], records: Sequence[dict[str
     out["arrival_error"] = float(np.median([c["arrival"]["error"] for c in comparisons]))
     lowest = [c["min_pressure"] for c in comparisons]
     out["lowest"], out["lowest_median"] = float(np.min(lowest)), float(np.median(lowest))
-    Tb, lo, _, hi = sensor2_band()
-    T, p2 = sensor2_median_series(records)
-    keep = np.isin(Tb, T)
-    out["band_fraction_of_median"] = float(np.mean((p2 >= lo[keep]) & (p2 <= hi[keep]))) if len(T) else float("nan")
+    _, lo, _, hi = sensor2_band()
+    window, series = sensor2_series(records)
+    p2 = np.median(series, axis=0)
+    out["band_fraction_of_median"] = float(np.mean((p2 >= lo[window]) & (p2 <= hi[window]))) if window.any() else float("nan")
     out["band_fraction_median"] = float(np.median([c["band_fraction"] for c in comparisons]))
     return out
 
@@ -103,8 +103,8 @@ def ensemble_chart(path, stats: dict[str, Any], records: Sequence[dict[str, NDAr
     Tb, lo, med, hi = sensor2_band()
     right.fill_between(Tb, lo, hi, color="0.85", label="experiment 2.5-97.5%")
     right.plot(Tb, med, "k-", lw=0.8, label="experiment, median")
-    T, p2 = sensor2_median_series(records)
-    series = np.array([np.interp(T, r["T"], r["p"][:, 1]) for r in records])
+    window, series = sensor2_series(records)
+    T, p2 = Tb[window], np.median(series, axis=0)
     right.fill_between(T, np.percentile(series, 2.5, axis=0), np.percentile(series, 97.5, axis=0), color="C0", alpha=0.25,
                        label="members 2.5-97.5%")
     right.plot(T, p2, "-", color="C0", lw=0.9, label="members' median")

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...validation.common import pyplot, stopwatch
 from ...validation.result import CaseResult
-from . import lobovsky
+from . import CASE
 from .ensemble import JITTER, ensemble_chart, statistics
 from .observables import compare
 from .reference import GAUGES, HEIGHT, sensor2_band, single_event, water_levels
@@ -53,9 +53,8 @@ def run_one(dx: float, T_end: float, settings: dict[str, Any], *, seed: Optional
     cmp (:func:`.observables.compare`), wall [s] (with the sensors'
     sampling), loop_s [s] (the step loop alone), n particles, h [m], steps,
     rate [particle-steps/s, the step loop's]."""
-    scene = lobovsky(dx=dx, **settings)
-    if seed is not None:
-        scene = scene.perturbed(JITTER, seed)
+    member = {} if seed is None else {"perturb": JITTER, "seed": seed}
+    scene = CASE.build(dx=dx, **member, **settings)
     sim = scene.simulation(threads=threads)
     with stopwatch() as elapsed:
         rec = record(scene, sim, T_end / math.sqrt(scene.params["g"] / HEIGHT))
