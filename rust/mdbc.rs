@@ -147,6 +147,19 @@ impl<const D: usize> GhostSums<D> {
         (self.a[(0, 0)] > 0.0).then(|| self.b[0] / self.a[(0, 0)])
     }
 
+    /// Whether the fluid in reach lies ahead of the wall particle, on the
+    /// side of its ghost node `ghost_offset` = x_g - x_w: its kernel-weighted
+    /// centre (the mean of x_b - x_w = ghost_offset - dr_b, weights V_b W_gb)
+    /// has a positive component along the offset.
+    fn fluid_ahead(&self, ghost_offset: &SVector<f64, D>) -> bool {
+        let sum = self.a[(0, 0)];
+        let mut along = 0.0;
+        for j in 0..D {
+            along += (ghost_offset[j] - self.a[(0, j + 1)] / sum) * ghost_offset[j];
+        }
+        along > 0.0
+    }
+
     /// The wall particle's value, its ghost node `ghost_offset` = x_g - x_w
     /// away, at rest density rho0 [kg/m^3].
     pub fn value(&self, ghost_offset: &SVector<f64, D>, rho0: f64) -> GhostValue<D> {
@@ -157,17 +170,28 @@ impl<const D: usize> GhostSums<D> {
         }
         let vel = self.vel / shepard_sum;
         let shepard = self.b[0] / shepard_sum;
-        // A wall never goes below the rest density. A ghost node at the free
-        // surface sees a few fluid particles on one side, and its density
-        // would be in suction and pull the fluid onto the wall (DualSPHysics'
-        // mDBC2 keeps such walls at rho0: "trying to avoid too negative
-        // pressures"). The same holds where the fit sees a thin sheet of
-        // fluid (the Lobovsky case's jet up the wall diverged in tension
-        // without it) or the ringing of an impact: a wall that pulls holds
-        // fluid against it, which a real wall does not do either.
+        // A ghost node at the free surface sees a few fluid particles at the
+        // edge of its support, and the wall gets rho0, as in DualSPHysics'
+        // mDBC2. Their Shepard density would be the density of those few
+        // particles wherever they are: above the tip of a front running into
+        // a wall, a column of walls the fluid does not cover took the tip's
+        // density and pushed it off before the impact (docs/validation/walls.md,
+        // "The sparse ghost nodes at rho0"). Except where the fluid in reach
+        // lies behind the wall particle: the wall of a thin body (a ramp, a
+        // ball) whose nearest surface is its dry side, with the wet side
+        // within reach. There the fluid's density holds the fluid off the
+        // body (at rho0 the still tank around a ramp and a ball diverged).
         if shepard_sum < FREE_SURFACE_SUM {
-            return GhostValue { rho: shepard.max(rho0), vel, corrected: false };
+            let rho = if self.fluid_ahead(ghost_offset) { rho0 } else { shepard.max(rho0) };
+            return GhostValue { rho, vel, corrected: false };
         }
+        // A wall never goes below the rest density. A ghost node near a thin
+        // sheet of fluid would be in suction and pull the fluid onto the wall
+        // (DualSPHysics' mDBC2 keeps its walls at rho0 or above: "trying to
+        // avoid too negative pressures"; the Lobovsky case's jet up the wall
+        // diverged in tension without it), and so would the ringing of an
+        // impact: a wall that pulls holds fluid against it, which a real wall
+        // does not do.
         let mut a = self.a;
         for k in D + 1..4 {
             a[(k, k)] = 1.0;
@@ -404,24 +428,37 @@ mod tests {
     }
 
     /// With only the tip of the kernel in the fluid the fit is ill
-    /// conditioned: Shepard, at rest density or above at a free surface,
-    /// and rest density where no fluid is in reach.
+    /// conditioned. The wall gets rest density where that fluid lies ahead
+    /// of it (a free surface), in suction or compressed, and where no fluid
+    /// is in reach; the fluid's Shepard density (at rho0 or above) where the
+    /// fluid lies behind it (the far side of a thin body).
     #[test]
-    fn thin_coverage_falls_back_to_shepard_and_rest() {
+    fn thin_coverage_falls_back_to_rest_or_to_shepard_behind_the_wall() {
         let dx = 0.01;
         let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx, 2);
-        let mut sums = GhostSums::<2>::default();
-        let dr = Vector2::new(0.0, -0.9 * kernel.support);
-        let r = dr.norm();
-        sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), 990.0 * dx * dx, 990.0, &Vector2::new(1.0, 0.0));
-        let value = sums.value(&Vector2::new(0.0, 0.01), 1000.0);
-        assert!(!value.corrected);
-        assert_eq!(value.rho, 1000.0, "suction at a free-surface wall is cut at rho0");
-        let dry = GhostSums::<2>::default().value(&Vector2::new(0.0, 0.01), 1000.0);
+        let offset = Vector2::new(0.0, 0.01);
+        let one = |dr: Vector2<f64>, rho: f64| {
+            let mut sums = GhostSums::<2>::default();
+            let r = dr.norm();
+            sums.add(&dr, kernel.w(r), kernel.dw_over_r(r), rho * dx * dx, rho, &Vector2::new(1.0, 0.0));
+            sums.value(&offset, 1000.0)
+        };
+        // dr = x_g - x_b: fluid 0.9 supports beyond the ghost node, and
+        // 1.2 offsets behind the wall particle (1.7 offsets from the ghost node, inside the support).
+        let (ahead, behind) = (Vector2::new(0.0, -0.9 * kernel.support), offset * 2.2);
+        assert!(behind.norm() < kernel.support);
+        for rho in [990.0, 1010.0] {
+            let value = one(ahead, rho);
+            assert!(!value.corrected);
+            assert_eq!(value.rho, 1000.0, "a free-surface wall at rest density, the fluid at {rho}");
+        }
+        assert_eq!(one(behind, 1010.0).rho, 1010.0, "the far side of a thin body holds the fluid off");
+        assert_eq!(one(behind, 990.0).rho, 1000.0, "suction is cut at rho0 there too");
+        let dry = GhostSums::<2>::default().value(&offset, 1000.0);
         assert_eq!((dry.rho, dry.vel), (1000.0, Vector2::zeros()));
         // A fit in suction is cut at rho0 too.
         let sums = lattice_sums(Vector2::new(0.0, 0.015), 0.0, Vector2::new(0.0, 0.0), dx, &kernel);
-        let fit = sums.value(&Vector2::new(0.0, 0.01), 1001.0);
+        let fit = sums.value(&offset, 1001.0);
         assert!(fit.corrected && fit.rho == 1001.0);
     }
 
