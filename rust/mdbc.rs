@@ -444,7 +444,7 @@ mod tests {
             sums.value(&offset, 1000.0)
         };
         // dr = x_g - x_b: fluid 0.9 supports beyond the ghost node, and
-        // 1.2 offsets behind the wall particle (1.7 offsets from the ghost node, inside the support).
+        // 1.2 offsets behind the wall particle (2.2 offsets from the ghost node, inside the support).
         let (ahead, behind) = (Vector2::new(0.0, -0.9 * kernel.support), offset * 2.2);
         assert!(behind.norm() < kernel.support);
         for rho in [990.0, 1010.0] {
