@@ -16,7 +16,7 @@ from sphflow.scenarios import REGISTRY, lobovsky
 from sphflow.scenarios.lobovsky.observables import compare
 from sphflow.scenarios.lobovsky.reference import BREADTH, HEIGHT, SENSOR_HEIGHTS, WIDTH, peak_pressures
 from sphflow.scenarios.lobovsky.sensors import gauge_probe, record, sensor_probe
-from sphflow.scenarios.lobovsky.validation import RINGING_MIN, SYMMETRIC, run_one
+from sphflow.scenarios.lobovsky.validation import RINGING_MIN, SLAB_ACROSS, SYMMETRIC, run_one, slab_settings
 from sphflow.state import ParticleState
 
 DX = 0.01
@@ -63,6 +63,17 @@ def test_the_3d_tank_spans_the_experiment_s_breadth_with_the_instruments_on_its_
     assert np.all(sensors.measure(at_rest[3]) == 0)
     with pytest.raises(ValueError, match="dim"):
         lobovsky(dx=dx, dim=4)
+
+
+@pytest.mark.filterwarnings("ignore:tank_width", "ignore:tank_height")  # 1.61 m and 0.45 m round at dx = 0.02
+def test_the_report_s_3d_members_are_a_periodic_slab_of_its_breadth_in_spacings():
+    dx = 0.02
+    slab = lobovsky(dx=dx, **slab_settings(dx))
+    assert slab.dim == 3 and slab.config.periodic == (False, True, False)
+    assert slab.config.domain_hi[1] - slab.config.domain_lo[1] == pytest.approx(SLAB_ACROSS * dx)
+    fluid = slab.positions[slab.kinds == 0]
+    assert len(np.unique(np.round(fluid[:, 1] / dx, 6))) == SLAB_ACROSS
+    assert np.allclose(sensor_probe(slab).points[:, 1], SLAB_ACROSS * dx / 2)
 
 
 @pytest.mark.timeout(90)

@@ -3,7 +3,8 @@ sensors 1-3 against the experiment's 95% band of peaks over 100 runs, its
 arrival, the lowest wall pressure (ringing), sensor 2 inside the ensemble
 band over T = 2.3-7, and the water levels at the four gauges, for the
 default model and, in the full report, the wall models and impact
-treatments side by side with their cost.
+treatments side by side with their cost, and two members of the default on
+a 3D periodic slab up to T = 3.2 (the first impact in 3D; reported).
 
 The quick (CI) run, H/dx = 30 up to T = 3.2, bounds what fits there: the
 arrival and the gauges' levels up to the impact; the rest is reported."""
@@ -42,6 +43,19 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("symmetric, alpha 0.1, tension everywhere", {**SYMMETRIC, "tension": "everywhere"}),
     ("dbc, symmetric, alpha 0.1, tension everywhere", {**SYMMETRIC, "wall_model": "dbc", "tension": "everywhere"}),
 ]
+
+
+#: The full report's 3D members: the default on a periodic slab this many
+#: spacings across (no side walls; walls.md, "The periodic slab at H/dx = 60"),
+#: the seeds and the end, T: the first impact in 3D at the report's spacing,
+#: which a 3D tank 0.15 m across could not reach on a few cores.
+SLAB_ACROSS, SLAB_SEEDS, SLAB_T_END = 12, (1, 2), 3.2
+
+
+def slab_settings(dx: float) -> dict[str, Any]:
+    """The scene settings of the 3D periodic slab at spacing ``dx`` [m]; the
+    tank 0.45 m high, which the jet does not reach before T = 3.2."""
+    return {"dim": 3, "sides": "periodic", "breadth": SLAB_ACROSS * dx, "tank_height": 0.45}
 
 
 def run_one(dx: float, T_end: float, settings: dict[str, Any], *, seed: Optional[int] = None, threads: Optional[int] = None,
@@ -144,7 +158,11 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
     calls = [Call(run_one, {"dx": dx, "T_end": T_end, "settings": settings}, name) for name, settings in variants]
     calls += [Call(run_one, {"dx": dx, "T_end": T_members, "settings": {}, "seed": seed}, f"ensemble member {seed}")
               for seed in range(members)]
+    slab_seeds = () if quick else SLAB_SEEDS
+    calls += [Call(run_one, {"dx": dx, "T_end": SLAB_T_END, "settings": slab_settings(dx), "seed": seed}, f"3D slab member {seed}")
+              for seed in slab_seeds]
     done = run_tasks("lobovsky", out, calls, scheduler=scheduler, threads_per_run=threads_per_run)
+    done, slabs = done[:len(variants) + members], done[len(variants) + members:]
     done, ensemble = done[:len(variants)], done[len(variants):]
     for (name, _), r in zip(variants, done):
         runs[name] = r
@@ -154,6 +172,11 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
         # that is finer (H/dx >= 50), h / H at the CI size.
         arrival_tol = max(ARRIVAL_TOL, r["h"] / HEIGHT)
         results += _rows(name, r, res, bounded if name == "default" else set(), arrival_tol, T_end)
+    for seed, r in zip(slab_seeds, slabs):
+        name = f"3D periodic slab, {SLAB_ACROSS} across, member {seed}"
+        runs[name] = r
+        res = f"H/dx = {round(HEIGHT / dx)}, 3D, {r['n']} particles, {r['steps']} steps"
+        results += _rows(name, r, res, set(), max(ARRIVAL_TOL, r["h"] / HEIGHT), SLAB_T_END)
     _chart(out / "lobovsky.png", runs)
     stats = statistics([r["cmp"] for r in ensemble], [r["rec"] for r in ensemble])
     res = f"H/dx = {round(HEIGHT / dx)}, {members} runs to T = {T_members:g}"
