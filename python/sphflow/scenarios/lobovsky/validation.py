@@ -162,9 +162,9 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
     calls += [Call(run_one, {"dx": dx, "T_end": SLAB_T_END, "settings": slab_settings(dx), "seed": seed}, f"3D slab member {seed}")
               for seed in slab_seeds]
     done = run_tasks("lobovsky", out, calls, scheduler=scheduler, threads_per_run=threads_per_run)
-    done, slabs = done[:len(variants) + members], done[len(variants) + members:]
-    done, ensemble = done[:len(variants)], done[len(variants):]
-    for (name, _), r in zip(variants, done):
+    n = len(variants)
+    variant_runs, ensemble, slabs = done[:n], done[n:n + members], done[n + members:]
+    for (name, _), r in zip(variants, variant_runs):
         runs[name] = r
         res = f"H/dx = {round(HEIGHT / dx)}, {r['n']} particles, {r['steps']} steps"
         # A sensor reads the fluid within the kernel's reach, which the front
