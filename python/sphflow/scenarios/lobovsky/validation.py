@@ -78,6 +78,14 @@ def run_one(dx: float, T_end: float, settings: dict[str, Any], *, seed: Optional
                 rate=n * sim.n_steps / loop_s)
 
 
+def _arrival_tol(h: float) -> float:
+    """The arrival's tolerance in T for a run of smoothing length ``h`` [m]. A
+    sensor reads the fluid within the kernel's reach, which the front
+    (u ~ 2 sqrt(g H)) crosses in h / H in T: the issue's 0.03 where that is
+    finer (H/dx >= 50), h / H at the CI size."""
+    return max(ARRIVAL_TOL, h / HEIGHT)
+
+
 def _rows(name: str, r: dict[str, Any], res: str, bounded: set[str], arrival_tol: float, T_end: float) -> list[CaseResult]:
     c, wall = r["cmp"], r["wall"]
     case = f"Lobovsky ({name})"
@@ -167,16 +175,12 @@ def run(out: Path, quick: bool, *, scheduler: Optional[str] = None, threads_per_
     for (name, _), r in zip(variants, variant_runs):
         runs[name] = r
         res = f"H/dx = {round(HEIGHT / dx)}, {r['n']} particles, {r['steps']} steps"
-        # A sensor reads the fluid within the kernel's reach, which the front
-        # (u ~ 2 sqrt(g H)) crosses in h / H in T: the issue's 0.03 where
-        # that is finer (H/dx >= 50), h / H at the CI size.
-        arrival_tol = max(ARRIVAL_TOL, r["h"] / HEIGHT)
-        results += _rows(name, r, res, bounded if name == "default" else set(), arrival_tol, T_end)
+        results += _rows(name, r, res, bounded if name == "default" else set(), _arrival_tol(r["h"]), T_end)
     for seed, r in zip(slab_seeds, slabs):
         name = f"3D periodic slab, {SLAB_ACROSS} across, member {seed}"
         runs[name] = r
         res = f"H/dx = {round(HEIGHT / dx)}, 3D, {r['n']} particles, {r['steps']} steps"
-        results += _rows(name, r, res, set(), max(ARRIVAL_TOL, r["h"] / HEIGHT), SLAB_T_END)
+        results += _rows(name, r, res, set(), _arrival_tol(r["h"]), SLAB_T_END)
     _chart(out / "lobovsky.png", runs)
     stats = statistics([r["cmp"] for r in ensemble], [r["rec"] for r in ensemble])
     res = f"H/dx = {round(HEIGHT / dx)}, {members} runs to T = {T_members:g}"
